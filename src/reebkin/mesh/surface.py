@@ -164,6 +164,12 @@ def check_surface(faces):
     -------
     SurfaceCheck
 
+    Notes
+    -----
+    A closed, consistently oriented mesh (every undirected edge used once in
+    each direction) is recognised with one sort and then only needs its
+    pinched vertices counted; any other mesh is counted edge by edge.
+
     Examples
     --------
     >>> tet = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
@@ -171,19 +177,12 @@ def check_surface(faces):
     (True, 3)
     """
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    half = _half_edges(faces)
     n = int(faces.max()) + 1 if faces.size else 0
-    _, edge_count = np.unique(_key(np.sort(half, axis=1), n), return_counts=True)
-    _, directed_count = np.unique(_key(half, n), return_counts=True)
-    n_pinched = 0
-    if not (directed_count > 1).any():
-        n_pinched = int((np.bincount(_fan_labels(faces)[0]) > 1).sum())
-    return SurfaceCheck(
-        n_boundary_edges=int((edge_count == 1).sum()),
-        n_nonmanifold_edges=int((edge_count > 2).sum()),
-        n_misoriented_edges=int((directed_count > 1).sum()),
-        n_nonmanifold_vertices=n_pinched,
-    )
+    twin = _closed_twins(faces, n)
+    if twin is None:
+        return _count_defects(faces, n)
+    return SurfaceCheck(n_boundary_edges=0, n_nonmanifold_edges=0, n_misoriented_edges=0,
+                        n_nonmanifold_vertices=_n_pinched(faces, twin, n))
 
 
 def taubin_smooth(vertices, faces, *, iterations, lam, mu):
@@ -216,11 +215,7 @@ def taubin_smooth(vertices, faces, *, iterations, lam, mu):
     (4, 3)
     """
     vertices = np.array(vertices, dtype=np.float64)
-    n = len(vertices)
-    edges = _edges(np.asarray(faces, dtype=np.int64))
-    adj = sp.coo_matrix((np.ones(2 * len(edges)), (edges.ravel(), edges[:, ::-1].ravel())), shape=(n, n)).tocsr()
-    degree = np.asarray(adj.sum(axis=1)).ravel()
-    mean = sp.diags(1.0 / np.maximum(degree, 1.0)) @ adj
+    mean = _mean_operator(np.asarray(faces, dtype=np.int64), len(vertices))
     for _ in range(iterations):
         vertices += lam * (mean @ vertices - vertices)
         vertices += mu * (mean @ vertices - vertices)
@@ -236,10 +231,93 @@ def _key(pairs, n):
     return pairs[:, 0] * n + pairs[:, 1]
 
 
-def _edges(faces):
-    n = int(faces.max()) + 1 if faces.size else 0
-    key = np.unique(_key(np.sort(_half_edges(faces), axis=1), n))
-    return np.stack([key // max(n, 1), key % max(n, 1)], axis=1)
+def _closed_twins(faces, n):
+    """Twin of every corner of a closed, consistently oriented mesh; None for any other mesh.
+
+    Corner ``i = 3 * face + slot`` sits at vertex ``faces.flat[i]`` and owns the
+    half-edge to the next vertex of its face; its twin owns the reverse
+    half-edge. Sorted by (undirected edge, direction), the half-edges of such a
+    mesh come in pairs (edge, forward), (edge, backward), each edge once: a
+    hole, a repeated direction, a third face on an edge or a degenerate edge
+    breaks the pairing.
+    """
+    a = faces.ravel()
+    b = faces[:, [1, 2, 0]].ravel()
+    key = 2 * (np.minimum(a, b) * n + np.maximum(a, b)) + (a > b)
+    order = np.argsort(key)
+    key = key[order]
+    if len(key) % 2 or (key[0::2] & 1).any() or not np.array_equal(key[1::2], key[0::2] + 1):
+        return None
+    twin = np.empty_like(order)
+    twin[order[0::2]] = order[1::2]
+    twin[order[1::2]] = order[0::2]
+    return twin
+
+
+def _n_pinched(faces, twin, n):
+    """Number of vertices of a closed oriented mesh whose corners form more than one fan.
+
+    Corner (f, s) at vertex a is followed around a by the twin of corner
+    (f, s - 1), which owns the edge into a: a permutation of the corners whose
+    cycles are the fans. One walk from one corner of each vertex measures its
+    fan; the vertex is pinched if that fan misses some of its corners.
+    """
+    a = faces.ravel()
+    nxt = twin.reshape(-1, 3)[:, [2, 0, 1]].ravel()
+    count = np.bincount(a, minlength=n)
+    start = np.zeros(n, dtype=np.int64)
+    start[a] = np.arange(len(a))
+    used = count > 0
+    start, count = start[used], count[used]
+    length = np.ones(len(start), dtype=np.int64)
+    corner = nxt[start]
+    open_ = corner != start
+    # Terminates: nxt is a permutation, so every walk comes back to its start.
+    while open_.any():
+        length += open_
+        corner = np.where(open_, nxt[corner], corner)
+        open_ = corner != start
+    return int((length < count).sum())
+
+
+def _count_defects(faces, n):
+    """`check_surface` of any mesh, counting every edge and direction."""
+    half = _half_edges(faces)
+    _, edge_count = np.unique(_key(np.sort(half, axis=1), n), return_counts=True)
+    _, directed_count = np.unique(_key(half, n), return_counts=True)
+    n_pinched = 0
+    if not (directed_count > 1).any():
+        n_pinched = int((np.bincount(_fan_labels(faces)[0]) > 1).sum())
+    return SurfaceCheck(
+        n_boundary_edges=int((edge_count == 1).sum()),
+        n_nonmanifold_edges=int((edge_count > 2).sum()),
+        n_misoriented_edges=int((directed_count > 1).sum()),
+        n_nonmanifold_vertices=n_pinched,
+    )
+
+
+def _mean_operator(faces, n):
+    """(n, n) CSR matrix averaging each vertex's edge neighbours (the umbrella operator).
+
+    Built directly as scipy's ``diags(1 / degree) @ adjacency`` stores it: each
+    row's neighbours in descending order, weight 1 / degree, a self-loop
+    (degenerate face) counting twice. The products of ``mean @ vertices`` are
+    then summed in the same order, so the smoothing matches that construction
+    to the last bit without its sorts and sparse product.
+    """
+    a = faces.ravel()
+    b = faces[:, [1, 2, 0]].ravel()
+    # Both directions of every half-edge, keyed (row, descending column), then deduplicated.
+    key = np.concatenate([a * n + (n - 1 - b), b * n + (n - 1 - a)])
+    key.sort()
+    key = key[np.concatenate([[True], key[1:] != key[:-1]])] if len(key) else key
+    row = key // max(n, 1)
+    col = n - 1 - key % max(n, 1)
+    weight = np.where(row == col, 2.0, 1.0)
+    degree = np.bincount(row, weights=weight, minlength=n)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(row, minlength=n))])
+    data = (1.0 / np.maximum(degree, 1.0))[row] * weight
+    return sp.csr_matrix((data, col, indptr), shape=(n, n))
 
 
 def _fan_labels(faces):
@@ -266,37 +344,63 @@ def _fan_labels(faces):
     return pairs // max(len(a), 1), a, fan
 
 
+def _corner_coordinates(vertices, faces):
+    # (m, 3) x, y and z of the corners: gathering single columns is several
+    # times faster than vertices[faces] and its (m, 3, 3) cross products.
+    return vertices[:, 0][faces], vertices[:, 1][faces], vertices[:, 2][faces]
+
+
 def _signed_volume(vertices, faces):
-    tri = vertices[faces]
-    return float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6.0)
+    # Enclosed volume, sum of p0 . (p1 x p2) / 6; the caller needs only its sign (the winding).
+    x, y, z = _corner_coordinates(vertices, faces)
+    cx = y[:, 1] * z[:, 2] - z[:, 1] * y[:, 2]
+    cy = z[:, 1] * x[:, 2] - x[:, 1] * z[:, 2]
+    cz = x[:, 1] * y[:, 2] - y[:, 1] * x[:, 2]
+    return float((x[:, 0] * cx + y[:, 0] * cy + z[:, 0] * cz).sum() / 6.0)
 
 
 def _face_areas(vertices, faces):
-    tri = vertices[faces]
-    return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    # 0.5 * norm(cross(p1 - p0, p2 - p0)) with the same products and sums in the same
+    # order, so the areas, and the component kept by area, are those of the numpy calls.
+    x, y, z = _corner_coordinates(vertices, faces)
+    ux, uy, uz = x[:, 1] - x[:, 0], y[:, 1] - y[:, 0], z[:, 1] - z[:, 0]
+    wx, wy, wz = x[:, 2] - x[:, 0], y[:, 2] - y[:, 0], z[:, 2] - z[:, 0]
+    cx = uy * wz - uz * wy
+    cy = uz * wx - ux * wz
+    cz = ux * wy - uy * wx
+    return 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz)
 
 
 def _largest_component(vertices, faces, where):
     if not len(faces):
         raise ReebkinError(f"{where}: no surface faces left; check the hull of this frame")
-    n = len(vertices)
-    edges = _edges(faces)
-    graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    n, m = len(vertices), len(faces)
+    # Vertex-face incidence graph (vertex nodes first, then one node per face):
+    # its CSR needs no sorting, and components are numbered by their lowest
+    # vertex as in the vertex graph.
+    indptr = np.concatenate([np.zeros(n, dtype=np.int64), np.arange(0, 3 * m + 1, 3)])
+    graph = sp.csr_matrix((np.ones(3 * m), faces.ravel(), indptr), shape=(n + m, n + m))
     n_comp, label = csgraph.connected_components(graph, directed=False)
-    face_label = label[faces[:, 0]]
-    area = np.bincount(face_label, weights=_face_areas(vertices, faces), minlength=n_comp)
-    used = np.bincount(label[np.unique(faces)], minlength=n_comp) > 0
+    if n_comp == 1:
+        # Connected, so every vertex is used: nothing to drop or renumber.
+        return vertices, faces
+    face_label = label[n:]
+    used = np.bincount(face_label, minlength=n_comp) > 0
     n_dropped = int(used.sum()) - 1
     if n_dropped:
+        area = np.bincount(face_label, weights=_face_areas(vertices, faces), minlength=n_comp)
         log.info("%s: kept the largest of %d surface components (%d dropped, %.1f%% of the area)",
                  where, n_dropped + 1, n_dropped, 100.0 * (1.0 - area.max() / area.sum()))
-    return _compact(vertices, faces[face_label == np.argmax(area)])
+        faces = faces[face_label == np.argmax(area)]
+    return _compact(vertices, faces)
 
 
 def _compact(vertices, faces):
-    """Drop unreferenced vertices and renumber the faces."""
-    used, inverse = np.unique(faces, return_inverse=True)
-    return vertices[used], inverse.reshape(faces.shape).astype(np.int64)
+    """Drop unreferenced vertices and renumber the faces, keeping the vertex order."""
+    keep = np.zeros(len(vertices), dtype=bool)
+    keep[faces.ravel()] = True
+    new_index = np.cumsum(keep) - 1
+    return vertices[keep], new_index[faces].astype(np.int64)
 
 
 def _ensure_manifold(vertices, faces, params, where, step):
@@ -344,8 +448,9 @@ def _decimate(vertices, faces, params, where):
     mesh.remove_degenerate_triangles()
     mesh.remove_duplicated_triangles()
     mesh.remove_unreferenced_vertices()
-    dec_v = np.asarray(mesh.vertices, dtype=np.float64)
-    dec_f = np.asarray(mesh.triangles, dtype=np.int64)
+    # Copies: the mesh may come back unchanged, and must not share Open3D's memory.
+    dec_v = np.array(mesh.vertices, dtype=np.float64)
+    dec_f = np.array(mesh.triangles, dtype=np.int64)
     try:
         dec_v, dec_f = _largest_component(dec_v, dec_f, where)
         return _ensure_manifold(dec_v, dec_f, params, where, "decimation")
