@@ -28,6 +28,7 @@ integrate:
   chain_placement: compass
   chain_wrist: area
   chain_trunk: rigid
+  chain_refine: true
 
 peer:
   budget: 20

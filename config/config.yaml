@@ -17,6 +17,7 @@ integrate:
   chain_placement: compass
   chain_wrist: area
   chain_trunk: rigid
+  chain_refine: true
 
 # The per-frame kimimaro peer reduced to the same joint budget as the acquired structure (20).
 peer:

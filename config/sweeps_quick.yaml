@@ -15,6 +15,7 @@ integrate:
   chain_placement: compass
   chain_wrist: area
   chain_trunk: rigid
+  chain_refine: true
 peer:
   budget: 20
 sweeps: [cameras, voxel, resolution, sigma]

@@ -468,3 +468,36 @@ def test_chain_structure_rejects_bad_trunk_and_wrist():
     with pytest.raises(ValueError, match="third"):
         chain_structure(graphs, targets, facing, wrist="fraction",
                         n_links={"left_arm": 3, "right_arm": 2, "left_leg": 3, "right_leg": 3})
+
+
+def test_refine_carries_shoulders_with_a_bending_thorax():
+    """One rigid trunk frame misplaces a bending thorax's shoulders; the articulated fit onto
+    each frame's polylines recovers them and the elbows, keeping every link's length."""
+    graphs, targets, facing, truth = _bender()
+    rigid = chain_structure(graphs, targets, facing, trunk="rigid")
+    fitted = chain_structure(graphs, targets, facing, trunk="rigid", refine=True)
+    for side in ("left", "right"):
+        b = f"{side}_arm"
+        for name, k in (("shoulder", 0), ("elbow", 1)):
+            before = np.max(_joint_error(rigid, truth, f"{side}_{name}", b, k))
+            after = np.max(_joint_error(fitted, truth, f"{side}_{name}", b, k))
+            assert after < 0.025 and after < 0.5 * before
+    lengths = np.linalg.norm(fitted.positions[:, 1:] - fitted.positions[:, fitted.parents[1:]],
+                             axis=2)
+    np.testing.assert_allclose(lengths, np.broadcast_to(fitted.lengths[1:], lengths.shape),
+                               atol=1e-9)
+    again = chain_structure(graphs, targets, facing, trunk="rigid", refine=True)
+    np.testing.assert_array_equal(again.positions, fitted.positions)
+
+
+def test_refine_keeps_walker_hips_and_knees():
+    graphs, targets, facing, truth = _walker()
+    cs = chain_structure(graphs, targets, facing, refine=True)
+    for b in ("left_leg", "right_leg"):
+        side = b.split("_")[0]
+        hip = np.array([t[b][0] for t in truth])
+        knee = np.array([t[b][1] for t in truth])
+        assert np.median(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_hip")] - hip,
+                                        axis=1)) < 0.02
+        assert np.median(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_knee")] - knee,
+                                        axis=1)) < 0.03

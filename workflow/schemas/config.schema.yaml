@@ -710,6 +710,12 @@ properties:
           a wrist where the level-set areas narrow before the hand widens (median over the frames); ''fraction''
           a wrist at an anthropometric share of the arm before its end.'
         default: none
+      chain_refine:
+        type: boolean
+        description: 'Method ''chains'': move each frame''s joints together onto its branch polylines
+          by least squares (links keep their lengths, pelvis and thorax their shapes), so a trunk bending
+          or twisting carries the hips and shoulders with it.'
+        default: false
       bvh_order:
         type: string
         enum:

@@ -761,7 +761,7 @@ def facing_from_branches(low, high, lefts, rights, *, arc=LATERAL_ARC_M):
 
 def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_window=0,
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
-                    trunk="rigid", wrist="none"):
+                    trunk="rigid", wrist="none", refine=False):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -804,6 +804,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         median over the frames of :func:`wrist_arc` (``"area"``, needs the
         areas; :data:`HAND_SHARE` of the arm where none is found) or
         :data:`HAND_SHARE` of the arm's median arc length (``"fraction"``).
+    refine : bool
+        Move each frame's joints together onto its branch polylines
+        (:func:`reebkin.kin.refine.refine_frame`), keeping the link lengths
+        and the shapes of the pelvis (hips, chest) and thorax (neck,
+        shoulders), then smooth them in time (`smooth_window`) and restore
+        the exact lengths.
 
     Returns
     -------
@@ -1030,14 +1036,61 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             tracks.append(joints[:, k])
     positions = np.stack(tracks, axis=1)
     parents = np.array(parents, dtype=np.int64)
-    lengths = np.zeros(len(names))
-    for j in range(1, len(names)):
-        lengths[j] = float(np.median(np.linalg.norm(positions[:, j] - positions[:, parents[j]],
-                                                    axis=1)))
+    if refine:
+        positions = _refine(positions, parents, names, branches, polylines, have, smooth_window)
+    lengths = _median_lengths(positions, parents)
     for note in notes:
         log.info("chains: %s", note)
     return ChainStructure(names=tuple(names), branches=tuple(branches), parents=parents,
                           positions=positions, lengths=lengths, valid=valid, notes=tuple(notes))
+
+
+def _refine(positions, parents, names, branches, polylines, have, smooth_window):
+    """Every frame's joints fitted to its polylines (:mod:`reebkin.kin.refine`), smoothed."""
+    from .refine import impose_lengths, refine_frame
+
+    index = {n: j for j, n in enumerate(names)}
+    lengths = _median_lengths(positions, parents)
+    rigid = []
+    for group in (("pelvis", "chest", "left_hip", "right_hip"),
+                  ("chest", "neck", "left_shoulder", "right_shoulder")):
+        members = [index[n] for n in group if n in index]
+        for i, a in enumerate(members):
+            for b in members[i + 1:]:
+                d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
+                rigid.append((a, b, float(np.median(d))))
+    # A limb's root hangs from the trunk by a link inside the body: no branch point lies on it.
+    roots = {j for j, n in enumerate(names) if n.endswith(("_shoulder", "_hip"))}
+    bones = {"trunk": [index["chest"], index["neck"]]}
+    for b in _FIVE:
+        bones[b] = [j for j, br in enumerate(branches) if br == b and j not in roots]
+    out = positions.copy()
+    for f in range(len(positions)):
+        points, ends = {}, {}
+        for b in ("trunk",) + _FIVE:
+            if not have[b][f]:
+                continue
+            poly = polylines[f][b]
+            # A limb's polyline starts at its trunk anchor node, inside the torso.
+            body = poly if b in ("trunk", "head") else poly[1:]
+            if len(body) >= 2:
+                points[b] = _resample(body, RESAMPLE_M)
+            if b != "trunk":
+                ends[max(bones[b])] = poly[-1]
+        out[f] = refine_frame(positions[f], parents, lengths, branch_points=points, bones=bones,
+                              end_points=ends, rigid_pairs=rigid)
+    if smooth_window:
+        out = smooth_tracks(out, window=smooth_window)
+    return impose_lengths(out, parents, lengths)
+
+
+def _median_lengths(positions, parents):
+    """(J,) median link length to each joint's parent over the frames (0 for the root)."""
+    out = np.zeros(len(parents))
+    for j in np.flatnonzero(parents >= 0):
+        out[j] = float(np.median(np.linalg.norm(positions[:, j] - positions[:, parents[j]],
+                                                axis=1)))
+    return out
 
 
 def _own_wrist_arc(polyline, nodes, areas):

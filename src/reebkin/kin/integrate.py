@@ -93,6 +93,10 @@ class IntegrateParams:
                              "before the hand widens (median over the frames); 'fraction' a "
                              "wrist at an anthropometric share of the arm before its end.",
                              choices=("none", "area", "fraction"))
+    chain_refine: bool = param(False, "Method 'chains': move each frame's joints together onto "
+                               "its branch polylines by least squares (links keep their lengths, "
+                               "pelvis and thorax their shapes), so a trunk bending or twisting "
+                               "carries the hips and shoulders with it.")
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)
@@ -668,7 +672,8 @@ def _chains(structures, fits, frames, params, graphs):
     facing = _travel_facing(structures, perms, frames)
     cs = chain_structure(graphs, targets, facing, fallback=model,
                          smooth_window=params.chain_smooth, placement=params.chain_placement,
-                         trunk=params.chain_trunk, wrist=params.chain_wrist)
+                         trunk=params.chain_trunk, wrist=params.chain_wrist,
+                         refine=params.chain_refine)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     notes = cs.notes
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
