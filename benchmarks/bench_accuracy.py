@@ -74,6 +74,11 @@ VARIANTS = {
     "chains_thorax": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "thorax"}),
     "chains_thorax_area": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "thorax",
                                     "chain_wrist": "area"}),
+    # The default run: the chains structure fitted per frame onto its polylines.
+    "chains_refine": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                               "chain_refine": True}),
+    "chains_refine_thorax": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                                      "chain_trunk": "thorax", "chain_refine": True}),
 }
 
 

@@ -22,6 +22,7 @@ from .simcache import SimilarityCache
 from .chains import (ChainStructure, branch_paths, chain_structure, compass_walk, corners,
                      facing_from_branches, frame_branches, label_ends, nearest_point_to_lines, smooth_tracks, trunk_frames, two_link_ik,
                      wrist_arc)
+from .refine import RefineWeights, impose_lengths, refine_frame
 
 __all__ = ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "fit_interval",
            "level_of", "spring_pairs",
@@ -36,4 +37,4 @@ __all__ = ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "f
            "ChainStructure", "branch_paths", "chain_structure", "compass_walk", "corners",
            "consistent_labels", "facing_from_branches", "frame_branches",
            "label_ends", "nearest_point_to_lines", "smooth_tracks", "trunk_frames", "two_link_ik",
-           "wrist_arc"]
+           "wrist_arc", "RefineWeights", "impose_lengths", "refine_frame"]
