@@ -18,6 +18,8 @@ integrate:
   chain_wrist: area
   chain_trunk: rigid
   chain_refine: true
+  chain_symmetric: true
+  chain_arm_split: true
 
 # The per-frame kimimaro peer reduced to the same joint budget as the acquired structure (20).
 peer:

@@ -16,6 +16,8 @@ integrate:
   chain_wrist: area
   chain_trunk: rigid
   chain_refine: true
+  chain_symmetric: true
+  chain_arm_split: true
 peer:
   budget: 20
 sweeps: [cameras, voxel, resolution, sigma]

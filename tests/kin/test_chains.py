@@ -501,3 +501,54 @@ def test_refine_keeps_walker_hips_and_knees():
                                         axis=1)) < 0.02
         assert np.median(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_knee")] - knee,
                                         axis=1)) < 0.03
+
+
+def test_symmetric_mirrors_hips_and_shares_lengths():
+    graphs, targets, facing, truth = _walker()
+    cs = chain_structure(graphs, targets, facing, symmetric=True)
+    idx = {n: j for j, n in enumerate(cs.names)}
+    for joint in ("hip", "knee", "ankle", "leg_end", "shoulder", "elbow", "arm_end"):
+        np.testing.assert_allclose(cs.lengths[idx[f"left_{joint}"]],
+                                   cs.lengths[idx[f"right_{joint}"]], rtol=1e-9)
+    pelvis = cs.positions[:, idx["pelvis"]]
+    for b in ("left_leg", "right_leg"):
+        side = b.split("_")[0]
+        hip = np.array([t[b][0] for t in truth])
+        err = np.linalg.norm(cs.positions[:, idx[f"{side}_hip"]] - hip, axis=1)
+        assert np.max(err) < 0.02
+    # Mirrored hips: the pelvis (their midpoint) is equidistant from both.
+    np.testing.assert_allclose(np.linalg.norm(cs.positions[:, idx["left_hip"]] - pelvis, axis=1),
+                               np.linalg.norm(cs.positions[:, idx["right_hip"]] - pelvis, axis=1),
+                               atol=1e-9)
+
+
+@pytest.mark.parametrize("wrist", ["none", "area"])
+def test_arm_split_keeps_human_ratio(wrist):
+    from reebkin.kin.chains import ARM_RATIO, ARM_RATIO_RANGE
+
+    graphs, targets, facing, _ = _bender(hand=0.08 if wrist == "area" else None)
+    cs = chain_structure(graphs, targets, facing, trunk="split", wrist=wrist, arm_split=True)
+    idx = {n: j for j, n in enumerate(cs.names)}
+    for side in ("left", "right"):
+        lower = f"{side}_wrist" if wrist == "area" else f"{side}_arm_end"
+        ratio = cs.lengths[idx[f"{side}_elbow"]] / cs.lengths[idx[lower]]
+        assert ARM_RATIO_RANGE[0] <= ratio <= ARM_RATIO_RANGE[1] or np.isclose(ratio, ARM_RATIO)
+    # The bender's arms bend by 0.7 rad in every frame: their true ratio 0.3 / 0.26 is kept.
+    plain = chain_structure(graphs, targets, facing, trunk="split", wrist=wrist)
+    np.testing.assert_array_equal(cs.lengths, plain.lengths)
+
+
+def test_arm_split_outside_range_takes_anthropometric_ratio(monkeypatch):
+    import reebkin.kin.chains as chains
+
+    graphs, targets, facing, _ = _bender()
+    plain = chain_structure(graphs, targets, facing, trunk="split")
+    monkeypatch.setattr(chains, "ARM_RATIO_RANGE", (5.0, 6.0))   # no real arm is inside
+    cs = chain_structure(graphs, targets, facing, trunk="split", arm_split=True)
+    idx = {n: j for j, n in enumerate(cs.names)}
+    for side in ("left", "right"):
+        upper, fore = cs.lengths[idx[f"{side}_elbow"]], cs.lengths[idx[f"{side}_arm_end"]]
+        np.testing.assert_allclose(upper / fore, chains.ARM_RATIO)
+        np.testing.assert_allclose(upper + fore, plain.lengths[idx[f"{side}_elbow"]]
+                                   + plain.lengths[idx[f"{side}_arm_end"]])
+    assert any("outside" in n for n in cs.notes)

@@ -716,6 +716,16 @@ properties:
           by least squares (links keep their lengths, pelvis and thorax their shapes), so a trunk bending
           or twisting carries the hips and shoulders with it.'
         default: false
+      chain_symmetric:
+        type: boolean
+        description: 'Method ''chains'': a body symmetric left to right (hips and shoulders mirrored in
+          the trunk frame, left and right limbs sharing their link lengths).'
+        default: false
+      chain_arm_split:
+        type: boolean
+        description: 'Method ''chains'': an arm whose upper arm / forearm ratio is outside the human range
+          0.8-1.6 (its bend seldom seen) is split at the anthropometric ratio 1.27 (Winter 2009).'
+        default: false
       bvh_order:
         type: string
         enum:

@@ -64,6 +64,11 @@ HAND_REACH_M = 0.15
 # 0.054 H; Winter 2009, Fig 4.1): 0.054 / (0.186 + 0.146 + 0.054).
 HAND_SHARE = 0.14
 _TRUNKS = ("rigid", "split", "thorax")
+# Upper arm / forearm length ratio of humans (Winter 2009, Fig 4.1: 0.186 H / 0.146 H), and
+# the range of ratios taken from the data as they are; outside it, the bend that would place
+# the elbow was hardly ever seen.
+ARM_RATIO = 0.186 / 0.146
+ARM_RATIO_RANGE = (0.8, 1.6)
 _WRISTS = ("none", "area", "fraction")
 
 
@@ -761,7 +766,8 @@ def facing_from_branches(low, high, lefts, rights, *, arc=LATERAL_ARC_M):
 
 def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_window=0,
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
-                    trunk="rigid", wrist="none", refine=False):
+                    trunk="rigid", wrist="none", refine=False, symmetric=False,
+                    arm_split=False):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -804,6 +810,15 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         median over the frames of :func:`wrist_arc` (``"area"``, needs the
         areas; :data:`HAND_SHARE` of the arm where none is found) or
         :data:`HAND_SHARE` of the arm's median arc length (``"fraction"``).
+    symmetric : bool
+        A body symmetric left to right: the hips and shoulders mirror each
+        other in the trunk frame, and the left and right limbs share their
+        link lengths (the means of the two sides').
+    arm_split : bool
+        An arm whose upper arm / forearm ratio falls outside
+        :data:`ARM_RATIO_RANGE` (a bend seldom seen, or a misplaced
+        shoulder) is split at the anthropometric :data:`ARM_RATIO` of its
+        length.
     refine : bool
         Move each frame's joints together onto its branch polylines
         (:func:`reebkin.kin.refine.refine_frame`), keeping the link lengths
@@ -983,6 +998,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         t = (level - c0[1]) / d0[1] if abs(d0[1]) > _TINY else 0.0
         roots[b] = nearest_point_to_lines(pts, dirs, prior=c0 + t * d0,
                                           weight=LINE_PRIOR_WEIGHT[b.split("_")[1]])
+    if symmetric:
+        # Mirror pairs about the trunk frame's sagittal plane (x is the left axis).
+        mirror = np.array([-1.0, 1.0, 1.0])
+        for lb, rb in (("left_arm", "right_arm"), ("left_leg", "right_leg")):
+            mean = 0.5 * (roots[lb] + mirror * roots[rb])
+            roots[lb], roots[rb] = mean, mirror * mean
     neck_local = np.median(_to_local(rot_high, org_high, high)[ok], axis=0)
     pelvis_local = 0.5 * (roots["left_leg"] + roots["right_leg"])
     root_world = {b: _to_world(*frame_of[b], roots[b]) for b in _LIMBS}
@@ -1008,8 +1029,9 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     neck = _to_world(rot_high, org_high, neck_local)
     head_len = float(np.median(np.linalg.norm(head_end[hv] - neck[hv], axis=1)))
     tracks = [pelvis, chest, neck, neck + head_len * _unit(head_end - neck)]
+    chains = {}
     for b in _LIMBS:
-        side, kind = b.split("_")
+        kind = b.split("_")[1]
         labels = _LIMB_NAMES[kind]
         fr = free[b]
         length = _link_lengths(fr[have[b]])
@@ -1018,6 +1040,23 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                                           wrist)
             labels = ("shoulder", "elbow")[:len(length) - 1] + ("wrist",)
             notes.append(f"{b}: hand link {1000 * hand:.0f} mm ({wrist})")
+        if arm_split and kind == "arm" and len(length) >= 2:
+            ratio = length[0] / max(length[1], _TINY)
+            if not ARM_RATIO_RANGE[0] <= ratio <= ARM_RATIO_RANGE[1]:
+                total = length[0] + length[1]
+                length = np.r_[total * ARM_RATIO / (1.0 + ARM_RATIO), total / (1.0 + ARM_RATIO),
+                               length[2:]]
+                notes.append(f"{b}: upper arm / forearm {ratio:.2f} outside {ARM_RATIO_RANGE}; "
+                             f"split {ARM_RATIO:.2f}")
+        chains[b] = [labels, fr, length]
+    if symmetric:
+        for lb, rb in (("left_arm", "right_arm"), ("left_leg", "right_leg")):
+            if len(chains[lb][2]) == len(chains[rb][2]):
+                mean = 0.5 * (chains[lb][2] + chains[rb][2])
+                chains[lb][2], chains[rb][2] = mean, mean.copy()
+    for b in _LIMBS:
+        side, kind = b.split("_")
+        labels, fr, length = chains[b]
         if placement == "ik":
             joints = _ik_chain(fr, length)
         else:

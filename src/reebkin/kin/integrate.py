@@ -97,6 +97,12 @@ class IntegrateParams:
                                "its branch polylines by least squares (links keep their lengths, "
                                "pelvis and thorax their shapes), so a trunk bending or twisting "
                                "carries the hips and shoulders with it.")
+    chain_symmetric: bool = param(False, "Method 'chains': a body symmetric left to right (hips "
+                                  "and shoulders mirrored in the trunk frame, left and right "
+                                  "limbs sharing their link lengths).")
+    chain_arm_split: bool = param(False, "Method 'chains': an arm whose upper arm / forearm ratio "
+                                  "is outside the human range 0.8-1.6 (its bend seldom seen) is "
+                                  "split at the anthropometric ratio 1.27 (Winter 2009).")
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)
@@ -673,7 +679,8 @@ def _chains(structures, fits, frames, params, graphs):
     cs = chain_structure(graphs, targets, facing, fallback=model,
                          smooth_window=params.chain_smooth, placement=params.chain_placement,
                          trunk=params.chain_trunk, wrist=params.chain_wrist,
-                         refine=params.chain_refine)
+                         refine=params.chain_refine, symmetric=params.chain_symmetric,
+                         arm_split=params.chain_arm_split)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     notes = cs.notes
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
