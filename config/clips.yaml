@@ -31,6 +31,7 @@ integrate:
   chain_refine: true
   chain_symmetric: true
   chain_arm_split: true
+  chain_missing_arm: interpolate
 
 peer:
   budget: 20

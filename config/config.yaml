@@ -20,6 +20,7 @@ integrate:
   chain_refine: true
   chain_symmetric: true
   chain_arm_split: true
+  chain_missing_arm: interpolate
 
 # The per-frame kimimaro peer reduced to the same joint budget as the acquired structure (20).
 peer:

@@ -552,3 +552,29 @@ def test_arm_split_outside_range_takes_anthropometric_ratio(monkeypatch):
         np.testing.assert_allclose(upper + fore, plain.lengths[idx[f"{side}_elbow"]]
                                    + plain.lengths[idx[f"{side}_arm_end"]])
     assert any("outside" in n for n in cs.notes)
+
+
+@pytest.mark.parametrize("bad", ["nope", ""])
+def test_chain_structure_rejects_bad_missing_arm(bad):
+    graphs, targets, facing, _ = _walker()
+    with pytest.raises(ValueError, match="missing_arm"):
+        chain_structure(graphs, targets, facing, missing_arm=bad)
+
+
+def test_missing_arm_interpolated_between_frames_that_show_it():
+    """Frames 3-5 glue the left hand to the pelvis: 'interpolate' fills them linearly in time
+    from frames 2 and 6 instead of reading the deformed model."""
+    graphs, targets, facing, _ = _walker()
+    glued = list(graphs)
+    for f in (3, 4, 5):
+        nodes, edges = graphs[f]
+        hand = np.flatnonzero(np.bincount(edges.ravel(), minlength=len(nodes)) == 1)[1]
+        glued[f] = (nodes, np.vstack([edges, [[hand, 0]]]))
+    cs = chain_structure(glued, targets, facing, fallback=graphs, missing_arm="interpolate")
+    from_model = chain_structure(glued, targets, facing, fallback=graphs)
+    elbow = cs.names.index("left_elbow")
+    for f, w in ((3, 0.25), (4, 0.5), (5, 0.75)):
+        np.testing.assert_allclose(cs.positions[f, elbow],
+                                   (1 - w) * cs.positions[2, elbow] + w * cs.positions[6, elbow],
+                                   atol=1e-9)
+    assert not np.allclose(cs.positions[3:6, elbow], from_model.positions[3:6, elbow])

@@ -726,6 +726,15 @@ properties:
         description: 'Method ''chains'': an arm whose upper arm / forearm ratio is outside the human range
           0.8-1.6 (its bend seldom seen) is split at the anthropometric ratio 1.27 (Winter 2009).'
         default: false
+      chain_missing_arm:
+        type: string
+        enum:
+        - model
+        - interpolate
+        description: 'Method ''chains'': an arm a frame''s own Reeb graph does not show (touching the
+          torso) is read off the deformed model (''model'') or interpolated in time from the frames that
+          show it (''interpolate'').'
+        default: model
       bvh_order:
         type: string
         enum:

@@ -70,6 +70,7 @@ _TRUNKS = ("rigid", "split", "thorax")
 ARM_RATIO = 0.186 / 0.146
 ARM_RATIO_RANGE = (0.8, 1.6)
 _WRISTS = ("none", "area", "fraction")
+_MISSING_ARMS = ("model", "interpolate")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -767,7 +768,7 @@ def facing_from_branches(low, high, lefts, rights, *, arc=LATERAL_ARC_M):
 def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_window=0,
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
                     trunk="rigid", wrist="none", refine=False, symmetric=False,
-                    arm_split=False):
+                    arm_split=False, missing_arm="model"):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -819,6 +820,10 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         :data:`ARM_RATIO_RANGE` (a bend seldom seen, or a misplaced
         shoulder) is split at the anthropometric :data:`ARM_RATIO` of its
         length.
+    missing_arm : {"model", "interpolate"}
+        An arm the frame's own graph does not show (touching the torso):
+        read off the deformed model (`fallback`), or its joints interpolated
+        in time from the frames that show it.
     refine : bool
         Move each frame's joints together onto its branch polylines
         (:func:`reebkin.kin.refine.refine_frame`), keeping the link lengths
@@ -867,6 +872,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         raise ValueError(f"trunk must be one of {_TRUNKS}, not {trunk!r}")
     if wrist not in _WRISTS:
         raise ValueError(f"wrist must be one of {_WRISTS}, not {wrist!r}")
+    if missing_arm not in _MISSING_ARMS:
+        raise ValueError(f"missing_arm must be one of {_MISSING_ARMS}, not {missing_arm!r}")
     n_links = dict(LIMB_LINKS if n_links is None else n_links)
     for b in _LIMBS:
         if not 1 <= n_links.get(b, 0) <= 3:
@@ -911,7 +918,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                     and not BRANCH_RATIO[0] <= _arc_length(poly) / max(_arc_length(model[b]), _TINY)
                     <= BRANCH_RATIO[1]):
                 poly = None           # a short cut through a loop, not the limb
-            if poly is None and b in model:
+            if poly is None and b in model and not (missing_arm == "interpolate"
+                                                    and b.endswith("arm")):
                 poly = model[b]
                 from_model[b] += 1
             if poly is not None:
@@ -1107,7 +1115,7 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window)
     for f in range(len(positions)):
         points, ends = {}, {}
         for b in ("trunk",) + _FIVE:
-            if not have[b][f]:
+            if not have[b][f] or b not in polylines[f]:
                 continue
             poly = polylines[f][b]
             # A limb's polyline starts at its trunk anchor node, inside the torso.

@@ -103,6 +103,10 @@ class IntegrateParams:
     chain_arm_split: bool = param(False, "Method 'chains': an arm whose upper arm / forearm ratio "
                                   "is outside the human range 0.8-1.6 (its bend seldom seen) is "
                                   "split at the anthropometric ratio 1.27 (Winter 2009).")
+    chain_missing_arm: str = param("model", "Method 'chains': an arm a frame's own Reeb graph does "
+                                   "not show (touching the torso) is read off the deformed model "
+                                   "('model') or interpolated in time from the frames that show "
+                                   "it ('interpolate').", choices=("model", "interpolate"))
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)
@@ -680,7 +684,8 @@ def _chains(structures, fits, frames, params, graphs):
                          smooth_window=params.chain_smooth, placement=params.chain_placement,
                          trunk=params.chain_trunk, wrist=params.chain_wrist,
                          refine=params.chain_refine, symmetric=params.chain_symmetric,
-                         arm_split=params.chain_arm_split)
+                         arm_split=params.chain_arm_split,
+                         missing_arm=params.chain_missing_arm)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     notes = cs.notes
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
