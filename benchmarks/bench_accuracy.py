@@ -74,11 +74,19 @@ VARIANTS = {
     "chains_thorax": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "thorax"}),
     "chains_thorax_area": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "thorax",
                                     "chain_wrist": "area"}),
-    # The default run: the chains structure fitted per frame onto its polylines.
+    # The chains structure fitted per frame onto its polylines, then each option the default run
+    # adds on top of that fit.
     "chains_refine": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
                                "chain_refine": True}),
-    "chains_refine_thorax": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
-                                      "chain_trunk": "thorax", "chain_refine": True}),
+    "refine_symmetric": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                                  "chain_refine": True, "chain_symmetric": True}),
+    "refine_symmetric_split": ({}, {}, {"method": "chains", "chain_smooth": 7,
+                                        "chain_wrist": "area", "chain_refine": True,
+                                        "chain_symmetric": True, "chain_arm_split": True}),
+    # config/config.yaml's integrate section.
+    "default_run": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                             "chain_refine": True, "chain_symmetric": True,
+                             "chain_arm_split": True, "chain_missing_arm": "interpolate"}),
 }
 
 

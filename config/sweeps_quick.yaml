@@ -2,7 +2,8 @@
 #   .venv/bin/snakemake --workflow-profile workflow/profiles/default --configfile config/sweeps_quick.yaml
 seed: 0
 datasets:
-  walk:
+  # Its own name: a 40-frame 'walk' would overwrite the default run's 77-frame dataset.
+  walk40:
     kind: deepmimic
     clip: walk
     loops: 2

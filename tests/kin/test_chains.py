@@ -578,3 +578,4 @@ def test_missing_arm_interpolated_between_frames_that_show_it():
                                    (1 - w) * cs.positions[2, elbow] + w * cs.positions[6, elbow],
                                    atol=1e-9)
     assert not np.allclose(cs.positions[3:6, elbow], from_model.positions[3:6, elbow])
+

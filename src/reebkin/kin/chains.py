@@ -930,7 +930,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             if len(graph) < 3:
                 raise ValueError("wrist='area' needs each graph's node areas (nodes, edges, areas)")
             for b in hand_arcs:
-                if b in own and polylines[f][b] is own[b]:
+                if b in own and polylines[f].get(b) is own[b]:
                     hand_arcs[b].append(_own_wrist_arc(own[b], nodes, graph[2]))
         if have["trunk"][f]:
             spine = polylines[f]["trunk"]
