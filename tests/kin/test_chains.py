@@ -184,19 +184,24 @@ def _walker(n_frames=15, *, hip=(0.0, 0.9, 0.1), thigh=0.42, shin=0.4, foot=0.12
     return graphs, np.array(targets), facing, truth
 
 
+def _leg_errors(cs, truth):
+    """Per leg the (F,) hip and knee errors of a structure against the walker's truth."""
+    out = []
+    for b in ("left_leg", "right_leg"):
+        side = b.split("_")[0]
+        out.append(tuple(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_{j}")]
+                                        - np.array([t[b][k] for t in truth]), axis=1)
+                         for k, j in enumerate(("hip", "knee"))))
+    return out
+
+
 def test_chain_structure_recovers_hips_knees_constant_lengths():
     graphs, targets, facing, truth = _walker()
     cs = chain_structure(graphs, targets, facing)
     assert len(cs.names) <= 24 and len(set(cs.names)) == len(cs.names)
     assert np.all(cs.parents[1:] < np.arange(1, len(cs.names)))
-    for b in ("left_leg", "right_leg"):
-        side = b.split("_")[0]
-        hip = np.array([t[b][0] for t in truth])
-        knee = np.array([t[b][1] for t in truth])
-        assert np.max(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_hip")] - hip,
-                                     axis=1)) < 0.02
-        assert np.median(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_knee")] - knee,
-                                        axis=1)) < 0.03
+    for hip, knee in _leg_errors(cs, truth):
+        assert np.max(hip) < 0.02 and np.median(knee) < 0.03
     lengths = np.linalg.norm(cs.positions[:, 1:] - cs.positions[:, cs.parents[1:]], axis=2)
     np.testing.assert_allclose(lengths, np.broadcast_to(cs.lengths[1:], lengths.shape), atol=1e-9)
     leaves = set(range(len(cs.names))) - set(cs.parents.tolist())
@@ -493,14 +498,8 @@ def test_refine_carries_shoulders_with_a_bending_thorax():
 def test_refine_keeps_walker_hips_and_knees():
     graphs, targets, facing, truth = _walker()
     cs = chain_structure(graphs, targets, facing, refine=True)
-    for b in ("left_leg", "right_leg"):
-        side = b.split("_")[0]
-        hip = np.array([t[b][0] for t in truth])
-        knee = np.array([t[b][1] for t in truth])
-        assert np.median(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_hip")] - hip,
-                                        axis=1)) < 0.02
-        assert np.median(np.linalg.norm(cs.positions[:, cs.names.index(f"{side}_knee")] - knee,
-                                        axis=1)) < 0.03
+    for hip, knee in _leg_errors(cs, truth):
+        assert np.median(hip) < 0.02 and np.median(knee) < 0.03
 
 
 def test_symmetric_mirrors_hips_and_shares_lengths():
