@@ -8,7 +8,9 @@ medial axis); the limb roots (hips, shoulders), which no node represents,
 are the points nearest to the limbs' proximal axis lines in a trunk-fixed
 frame over all frames; each limb is cut into its rigid pieces per frame,
 each link gets the median length over the frames, and the joints are
-placed per frame by a two-link inverse kinematics that follows the branch.
+stepped along each frame's branch (or placed by a two-link inverse
+kinematics); optionally all of a frame's joints are then fitted together
+onto its branch polylines (:mod:`reebkin.kin.refine`).
 """
 
 import dataclasses
@@ -17,6 +19,7 @@ import logging
 import numpy as np
 
 from ..errors import ReebkinError
+from .refine import impose_lengths, refine_frame
 
 __all__ = ["ChainStructure", "LIMB_LINKS", "tree_paths", "branch_paths", "label_ends", "corners",
            "frame_branches", "facing_from_branches",
@@ -1094,8 +1097,6 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
 
 def _refine(positions, parents, names, branches, polylines, have, smooth_window):
     """Every frame's joints fitted to its polylines (:mod:`reebkin.kin.refine`), smoothed."""
-    from .refine import impose_lengths, refine_frame
-
     index = {n: j for j, n in enumerate(names)}
     lengths = _median_lengths(positions, parents)
     rigid = []
