@@ -83,10 +83,14 @@ VARIANTS = {
     "refine_symmetric_split": ({}, {}, {"method": "chains", "chain_smooth": 7,
                                         "chain_wrist": "area", "chain_refine": True,
                                         "chain_symmetric": True, "chain_arm_split": True}),
-    # config/config.yaml's integrate section.
+    "missing_interpolate": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                                     "chain_refine": True, "chain_symmetric": True,
+                                     "chain_arm_split": True, "chain_missing_arm": "interpolate"}),
+    # config/config.yaml's integrate section: a jointed spine and a head joint on top.
     "default_run": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
                              "chain_refine": True, "chain_symmetric": True,
-                             "chain_arm_split": True, "chain_missing_arm": "interpolate"}),
+                             "chain_arm_split": True, "chain_missing_arm": "interpolate",
+                             "chain_spine_joints": 3, "chain_head": "narrowing"}),
 }
 
 

@@ -21,7 +21,9 @@ integrate:
   chain_symmetric: true
   chain_arm_split: true
   chain_missing_arm: interpolate
+  chain_spine_joints: 3
+  chain_head: narrowing
 
-# The per-frame kimimaro peer reduced to the same joint budget as the acquired structure (20).
+# The per-frame kimimaro peer reduced to the same joint budget as the acquired structure (23).
 peer:
-  budget: 20
+  budget: 23

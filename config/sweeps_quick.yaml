@@ -20,6 +20,8 @@ integrate:
   chain_symmetric: true
   chain_arm_split: true
   chain_missing_arm: interpolate
+  chain_spine_joints: 3
+  chain_head: narrowing
 peer:
-  budget: 20
+  budget: 23
 sweeps: [cameras, voxel, resolution, sigma]

@@ -578,3 +578,71 @@ def test_missing_arm_interpolated_between_frames_that_show_it():
                                    atol=1e-9)
     assert not np.allclose(cs.positions[3:6, elbow], from_model.positions[3:6, elbow])
 
+
+
+@pytest.mark.parametrize("count,shares", [(1, (0.5,)), (2, (0.25, 0.5)), (3, (0.25, 0.5, 0.75))])
+def test_spine_joints_at_equal_shares_of_trunk_path(count, shares):
+    """The bender's trunk path runs 0.3 m up from the pelvis node to the chest, then 0.3 m up
+    its bending thorax to the neck node: each spine joint sits at its share of that path (to
+    within the ~1 mm the pelvis frame's axis, fitted to resampled points, tilts)."""
+    from reebkin.kin.chains import SPINE_NAMES
+
+    graphs, targets, facing, _ = _bender()
+    cs = chain_structure(graphs, targets, facing, trunk="split", spine_joints=count)
+    idx = {n: j for j, n in enumerate(cs.names)}
+    spine = SPINE_NAMES[count]
+    assert cs.names[:count + 2] == ("pelvis", *spine, "neck")
+    assert len(cs.names) == 17 + count
+    np.testing.assert_array_equal(cs.parents[:count + 2], np.arange(-1, count + 1))
+    for side in ("left", "right"):
+        assert cs.parents[idx[f"{side}_shoulder"]] == idx[spine[-1]]
+    for f, (nodes, _, _) in enumerate(graphs):
+        low, mid, high = nodes[0], nodes[2], nodes[4]
+        up = (high - mid) / np.linalg.norm(high - mid)
+        for name, share in zip(spine, shares):
+            arc = 0.6 * share
+            want = low + [0.0, arc, 0.0] if arc <= 0.3 else mid + (arc - 0.3) * up
+            np.testing.assert_allclose(cs.positions[f, idx[name]], want, atol=2e-3)
+    lengths = np.linalg.norm(cs.positions[:, 1:] - cs.positions[:, cs.parents[1:]], axis=2)
+    np.testing.assert_allclose(lengths, np.broadcast_to(cs.lengths[1:], lengths.shape), atol=1e-9)
+
+
+@pytest.mark.parametrize("narrowing,head_at", [(True, 0.1), (False, 0.125)])
+def test_head_joint_at_neck_narrowing(narrowing, head_at):
+    """The head branch (neck node, a node 0.1 m up, the head end 0.25 m up) narrows at its
+    middle node: the head joint goes there; with no narrowing, halfway up the head link."""
+    graphs, targets, facing, _ = _bender(bend=0.3)
+    if narrowing:
+        graphs = [(n, e, np.r_[a[:5], 0.5, 2.0, a[7:]]) for n, e, a in graphs]
+    before = [g[2].copy() for g in graphs]
+    cs = chain_structure(graphs, targets, facing, trunk="split", head="narrowing")
+    assert all(np.array_equal(g[2], a) for g, a in zip(graphs, before))
+    idx = {n: j for j, n in enumerate(cs.names)}
+    assert cs.parents[idx["head"]] == idx["neck"] and cs.parents[idx["head_end"]] == idx["head"]
+    for f, (nodes, _, _) in enumerate(graphs):
+        up = (nodes[4] - nodes[2]) / np.linalg.norm(nodes[4] - nodes[2])
+        np.testing.assert_allclose(cs.positions[f, idx["head"]], nodes[4] + head_at * up, atol=1e-6)
+        np.testing.assert_allclose(cs.positions[f, idx["head_end"]], nodes[4] + 0.25 * up,
+                                   atol=1e-6)
+    assert any("head joint" in n for n in cs.notes)
+
+
+def test_chain_structure_rejects_bad_spine_and_head():
+    graphs, targets, facing, _ = _bender(n_frames=6)
+    for bad in (0, 4):
+        with pytest.raises(ValueError, match="spine_joints"):
+            chain_structure(graphs, targets, facing, spine_joints=bad)
+    with pytest.raises(ValueError, match="head"):
+        chain_structure(graphs, targets, facing, head="skull")
+    with pytest.raises(ValueError, match="areas"):
+        chain_structure([g[:2] for g in graphs], targets, facing, head="narrowing")
+
+
+def test_refine_with_a_jointed_spine_keeps_shoulders_and_lengths():
+    graphs, targets, facing, truth = _bender()
+    cs = chain_structure(graphs, targets, facing, refine=True, spine_joints=3, head="narrowing")
+    for side in ("left", "right"):
+        err = _joint_error(cs, truth, f"{side}_shoulder", f"{side}_arm", 0)
+        assert np.max(err) < 0.025
+    lengths = np.linalg.norm(cs.positions[:, 1:] - cs.positions[:, cs.parents[1:]], axis=2)
+    np.testing.assert_allclose(lengths, np.broadcast_to(cs.lengths[1:], lengths.shape), atol=1e-9)

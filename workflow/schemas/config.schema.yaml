@@ -663,9 +663,10 @@ properties:
         - paper
         - chains
         description: '''paper'': the most detailed piecewise structure per branch, carried over all frames
-          (Sec 2.5); ''chains'': a compact structure (pelvis, chest, neck, head end, shoulder/elbow/wrist/hand
-          end, hip/knee/ankle/foot end) with constant link lengths, fitted to each frame''s own Reeb graph
-          at chain_level (needs --graphs); trunk, snap and constant_lengths are then unused.'
+          (Sec 2.5); ''chains'': a compact structure (pelvis, chest (and spine joints), neck, (head,)
+          head end, shoulder/elbow/wrist/hand end, hip/knee/ankle/foot end) with constant link lengths,
+          fitted to each frame''s own Reeb graph at chain_level (needs --graphs); trunk, snap and constant_lengths
+          are then unused.'
         default: paper
       chain_level:
         type: integer
@@ -735,6 +736,24 @@ properties:
           torso) is read off the deformed model (''model'') or interpolated in time from the frames that
           show it (''interpolate'').'
         default: model
+      chain_spine_joints:
+        type: integer
+        minimum: 1
+        maximum: 3
+        description: 'Method ''chains'': trunk joints between the pelvis and the neck: 1 the chest (the
+          trunk path''s middle); 2 also a spine joint a quarter up the path; 3 also an upper chest three
+          quarters up (the shoulders hang from the last; with chain_refine the spine bends between the
+          pelvis and the thorax).'
+        default: 1
+      chain_head:
+        type: string
+        enum:
+        - none
+        - narrowing
+        description: 'Method ''chains'': ''none'' the head is one link from the neck to the head end;
+          ''narrowing'' a head joint splits it where the level-set areas of the head branch narrow (the
+          neck).'
+        default: none
       bvh_order:
         type: string
         enum:

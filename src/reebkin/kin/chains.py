@@ -74,6 +74,18 @@ ARM_RATIO = 0.186 / 0.146
 ARM_RATIO_RANGE = (0.8, 1.6)
 _WRISTS = ("none", "area", "fraction")
 _MISSING_ARMS = ("model", "interpolate")
+# Trunk joints between the pelvis and the neck, by their number, and their shares of the
+# trunk path's arc length: the chest at its middle (where the split trunk's two frames
+# meet, so no link crosses from one frame to the other), the spine and upper chest halfway
+# to either end.
+SPINE_NAMES = {1: ("chest",), 2: ("spine", "chest"), 3: ("spine", "chest", "upper_chest")}
+_SPINE_SHARES = {1: (0.5,), 2: (0.25, 0.5), 3: (0.25, 0.5, 0.75)}
+_HEADS = ("none", "narrowing")
+# Arc length (m) back from the head's end node within which the neck's narrowing is sought (a
+# head is ~0.13 of the body height tall; Winter 2009, Fig 4.1).
+HEAD_REACH_M = 0.3
+# Head joint's share of the neck-to-head-end link where no frame shows the narrowing.
+HEAD_SHARE = 0.5
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -771,7 +783,7 @@ def facing_from_branches(low, high, lefts, rights, *, arc=LATERAL_ARC_M):
 def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_window=0,
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
                     trunk="rigid", wrist="none", refine=False, symmetric=False,
-                    arm_split=False, missing_arm="model"):
+                    arm_split=False, missing_arm="model", spine_joints=1, head="none"):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -827,6 +839,18 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         An arm the frame's own graph does not show (touching the torso):
         read off the deformed model (`fallback`), or its joints interpolated
         in time from the frames that show it.
+    spine_joints : {1, 2, 3}
+        Trunk joints between the pelvis and the neck (:data:`SPINE_NAMES`):
+        ``chest`` at the middle of the trunk path (arc length), ``spine`` a
+        quarter of the way up it, ``upper_chest`` three quarters; 1: the
+        chest; 2: spine and chest; 3: all three. The shoulders hang from
+        the last of them.
+    head : {"none", "narrowing"}
+        ``"none"``: the head is one link from the neck to ``head_end``;
+        ``"narrowing"``: a ``head`` joint splits it where the level sets of
+        the head branch narrow (the neck; :func:`wrist_arc` within
+        :data:`HEAD_REACH_M` of the head's end node, median over the frames;
+        :data:`HEAD_SHARE` of the link where no frame shows it).
     refine : bool
         Move each frame's joints together onto its branch polylines
         (:func:`reebkin.kin.refine.refine_frame`), keeping the link lengths
@@ -837,11 +861,11 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     Returns
     -------
     ChainStructure
-        Joints ``pelvis, chest, neck, head_end`` and per limb its root joint,
+        Joints ``pelvis``, the spine joints, ``neck``, (``head``,) ``head_end`` and per limb its root joint,
         bends and end (arms: ``<side>_shoulder, _elbow, _wrist, <side>_arm_end``;
         legs: ``<side>_hip, _knee, _ankle, <side>_leg_end``; fewer with fewer
         links; with a `wrist`, arms of n links get ``<side>_wrist`` (or
-        ``_hand`` after a third link) before the end), at most 22.
+        ``_hand`` after a third link) before the end), at most 25.
 
     Notes
     -----
@@ -877,6 +901,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         raise ValueError(f"wrist must be one of {_WRISTS}, not {wrist!r}")
     if missing_arm not in _MISSING_ARMS:
         raise ValueError(f"missing_arm must be one of {_MISSING_ARMS}, not {missing_arm!r}")
+    if spine_joints not in SPINE_NAMES:
+        raise ValueError(f"spine_joints must be one of {tuple(SPINE_NAMES)}, not {spine_joints!r}")
+    if head not in _HEADS:
+        raise ValueError(f"head must be one of {_HEADS}, not {head!r}")
+    spine_names = SPINE_NAMES[spine_joints]
+    spine_share = _SPINE_SHARES[spine_joints]
     n_links = dict(LIMB_LINKS if n_links is None else n_links)
     for b in _LIMBS:
         if not 1 <= n_links.get(b, 0) <= 3:
@@ -901,9 +931,11 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     from_model = {b: 0 for b in ("trunk",) + _FIVE}
     low, high = np.zeros((n_frames, 3)), np.zeros((n_frames, 3))
     mid_trunk = np.zeros((n_frames, 3))
+    on_trunk = np.zeros((n_frames, spine_joints, 3))      # the spine joints' path points
     halves = np.zeros((n_frames, 2, 3))          # axis of the trunk path's lower, upper half
     polylines = [dict() for _ in range(n_frames)]
     hand_arcs = {b: [] for b in ("left_arm", "right_arm")}
+    head_arcs = []
     for f, graph in enumerate(graphs):
         nodes, edges = graph[0], graph[1]
         # A five-ended tree labels itself by the count; any other graph only where its ends
@@ -935,10 +967,16 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             for b in hand_arcs:
                 if b in own and polylines[f].get(b) is own[b]:
                     hand_arcs[b].append(_own_wrist_arc(own[b], nodes, graph[2]))
+        if head == "narrowing":
+            if len(graph) < 3:
+                raise ValueError("head='narrowing' needs each graph's node areas (nodes, edges, areas)")
+            if "head" in own and polylines[f].get("head") is own["head"]:
+                head_arcs.append(_own_wrist_arc(own["head"], nodes, graph[2], reach=HEAD_REACH_M))
         if have["trunk"][f]:
             spine = polylines[f]["trunk"]
             low[f], high[f] = spine[0], spine[-1]
             mid_trunk[f] = _arc_point(spine, 0.5 * _arc_length(spine))
+            on_trunk[f] = [_arc_point(spine, a * _arc_length(spine)) for a in spine_share]
             halves[f] = _half_axes(spine)
     if not np.any(have["trunk"]) or not all(np.any(have[b]) for b in _FIVE):
         raise ReebkinError("no frame's own Reeb graph (nor the deformed model) shows the trunk "
@@ -949,7 +987,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                      "graph: " + ", ".join(f"{b} {n} from the model" for b, n in
                                           from_model.items() if n) + "; the rest interpolated")
     tv = have["trunk"]
-    low, high, mid_trunk, halves = (_interp_invalid(x, tv) for x in (low, high, mid_trunk, halves))
+    low, high, mid_trunk, on_trunk, halves = (_interp_invalid(x, tv)
+                                              for x in (low, high, mid_trunk, on_trunk, halves))
     if facing is None:
         pairs = (("left_leg", "right_leg"), ("left_arm", "right_arm"))
         facing = facing_from_branches(
@@ -963,25 +1002,34 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         if smooth_window:
             facing = _unit(smooth_tracks(facing, window=smooth_window))
     if smooth_window:
-        low, high, mid_trunk, halves = (smooth_tracks(x, window=smooth_window)
-                                        for x in (low, high, mid_trunk, halves))
+        low, high, mid_trunk, on_trunk, halves = (
+            smooth_tracks(x, window=smooth_window) for x in (low, high, mid_trunk, on_trunk, halves))
     if trunk == "split":
         rot_low = trunk_frames(mid_trunk - halves[:, 0], mid_trunk, facing)
         org_low = mid_trunk
     else:
         rot_low = trunk_frames(low, high, facing)
         org_low = 0.5 * (low + high)
-    # The chest is fixed in the pelvis frame and is the thorax frame's origin: both trunk links
-    # keep their lengths.
-    chest_local = np.median(_to_local(rot_low, org_low, mid_trunk)[tv], axis=0)
-    chest = _to_world(rot_low, org_low, chest_local)
+    # The trunk path's middle is fixed in the pelvis frame and is the thorax frame's origin:
+    # the trunk links keep their lengths.
+    middle_local = np.median(_to_local(rot_low, org_low, mid_trunk)[tv], axis=0)
+    middle = _to_world(rot_low, org_low, middle_local)
     if trunk == "rigid":
         rot_high, org_high = rot_low, org_low
     else:
-        rot_high = trunk_frames(chest, chest + halves[:, 1], facing, lateral=rot_low[:, :, 0])
-        org_high = chest
+        rot_high = trunk_frames(middle, middle + halves[:, 1], facing, lateral=rot_low[:, :, 0])
+        org_high = middle
     frame_of = {b: (rot_low, org_low) if b.endswith("leg") else (rot_high, org_high)
                 for b in _LIMBS}
+    # Each spine joint is fixed in the frame of its half of the trunk.
+    spine_tracks = []
+    for k, share in enumerate(spine_share):
+        if share == 0.5:
+            spine_tracks.append(middle)
+            continue
+        rot, origin = (rot_low, org_low) if share < 0.5 else (rot_high, org_high)
+        local = np.median(_to_local(rot, origin, on_trunk[:, k])[tv], axis=0)
+        spine_tracks.append(_to_world(rot, origin, local))
     ok = np.flatnonzero(tv)
     # Pass 1: the limb's first straight piece per frame, from its first own node.
     roots = {}
@@ -1033,13 +1081,30 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                                          for f in range(n_frames)]), hv)
     if smooth_window:
         head_end = smooth_tracks(head_end, window=smooth_window)
-    names = ["pelvis", "chest", "neck", "head_end"]
-    branches = ["trunk", "trunk", "trunk", "head"]
-    parents = [-1, 0, 1, 2]
+    names = ["pelvis", *spine_names, "neck"]
+    branches = ["trunk"] * len(names)
+    parents = list(range(-1, len(names) - 1))
     pelvis = _to_world(rot_low, org_low, pelvis_local)
     neck = _to_world(rot_high, org_high, neck_local)
     head_len = float(np.median(np.linalg.norm(head_end[hv] - neck[hv], axis=1)))
-    tracks = [pelvis, chest, neck, neck + head_len * _unit(head_end - neck)]
+    head_dir = _unit(head_end - neck)
+    tracks = [pelvis, *spine_tracks, neck]
+    if head == "narrowing":
+        found = np.asarray(head_arcs, dtype=np.float64)
+        found = found[np.isfinite(found)]
+        top = float(np.median(found)) if len(found) else (1.0 - HEAD_SHARE) * head_len
+        top = min(max(top, _TINY), head_len - _TINY)
+        notes.append(f"head joint {1000 * top:.0f} mm below the head end "
+                     f"({len(found)} frame(s) show the narrowing)")
+        names.append("head")
+        branches.append("head")
+        parents.append(len(names) - 2)
+        tracks.append(neck + (head_len - top) * head_dir)
+    names.append("head_end")
+    branches.append("head")
+    parents.append(len(names) - 2)
+    tracks.append(neck + head_len * head_dir)
+    shoulder_parent = len(spine_names)
     chains = {}
     for b in _LIMBS:
         kind = b.split("_")[1]
@@ -1077,7 +1142,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             joints = _interp_invalid(joints, have[b])
         if smooth_window:
             joints = _rechain(smooth_tracks(joints, window=smooth_window), fr[:, 0], length)
-        parent = 0 if kind == "leg" else 1
+        parent = 0 if kind == "leg" else shoulder_parent
         for k in range(joints.shape[1]):
             names.append(f"{side}_{labels[k]}" if k < joints.shape[1] - 1 else f"{side}_{kind}_end")
             branches.append(b)
@@ -1087,7 +1152,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     positions = np.stack(tracks, axis=1)
     parents = np.array(parents, dtype=np.int64)
     if refine:
-        positions = _refine(positions, parents, names, branches, polylines, have, smooth_window)
+        positions = _refine(positions, parents, names, branches, polylines, have, smooth_window,
+                            spine_names)
     lengths = _median_lengths(positions, parents)
     for note in notes:
         log.info("chains: %s", note)
@@ -1095,13 +1161,18 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                           positions=positions, lengths=lengths, valid=valid, notes=tuple(notes))
 
 
-def _refine(positions, parents, names, branches, polylines, have, smooth_window):
-    """Every frame's joints fitted to its polylines (:mod:`reebkin.kin.refine`), smoothed."""
+def _refine(positions, parents, names, branches, polylines, have, smooth_window, spine_names):
+    """Every frame's joints fitted to its polylines (:mod:`reebkin.kin.refine`), smoothed.
+
+    The pelvis (with the first spine joint and the hips) and the thorax (the
+    last spine joint, neck and shoulders) keep their shapes; the spine bends
+    at the joints between them.
+    """
     index = {n: j for j, n in enumerate(names)}
     lengths = _median_lengths(positions, parents)
     rigid = []
-    for group in (("pelvis", "chest", "left_hip", "right_hip"),
-                  ("chest", "neck", "left_shoulder", "right_shoulder")):
+    for group in (("pelvis", spine_names[0], "left_hip", "right_hip"),
+                  (spine_names[-1], "neck", "left_shoulder", "right_shoulder")):
         members = [index[n] for n in group if n in index]
         for i, a in enumerate(members):
             for b in members[i + 1:]:
@@ -1109,7 +1180,7 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window)
                 rigid.append((a, b, float(np.median(d))))
     # A limb's root hangs from the trunk by a link inside the body: no branch point lies on it.
     roots = {j for j, n in enumerate(names) if n.endswith(("_shoulder", "_hip"))}
-    bones = {"trunk": [index["chest"], index["neck"]]}
+    bones = {"trunk": [index[n] for n in (*spine_names, "neck")]}
     for b in _FIVE:
         bones[b] = [j for j, br in enumerate(branches) if br == b and j not in roots]
     out = positions.copy()
@@ -1141,10 +1212,10 @@ def _median_lengths(positions, parents):
     return out
 
 
-def _own_wrist_arc(polyline, nodes, areas):
+def _own_wrist_arc(polyline, nodes, areas, *, reach=HAND_REACH_M):
     """:func:`wrist_arc` of a branch polyline made of a graph's nodes."""
     idx = np.argmin(np.linalg.norm(polyline[:, None] - nodes[None], axis=2), axis=1)
-    return wrist_arc(polyline, np.asarray(areas, dtype=np.float64)[idx])
+    return wrist_arc(polyline, np.asarray(areas, dtype=np.float64)[idx], reach=reach)
 
 
 def _half_axes(spine):

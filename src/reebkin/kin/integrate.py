@@ -66,7 +66,8 @@ class IntegrateParams:
                        "Applied before constant_lengths.")
     method: str = param("paper", "'paper': the most detailed piecewise structure per branch, "
                         "carried over all frames (Sec 2.5); 'chains': a compact structure "
-                        "(pelvis, chest, neck, head end, shoulder/elbow/wrist/hand end, "
+                        "(pelvis, chest (and spine joints), neck, (head,) head end, "
+                        "shoulder/elbow/wrist/hand end, "
                         "hip/knee/ankle/foot end) with constant link lengths, fitted to each "
                         "frame's own Reeb graph at chain_level (needs --graphs); trunk, snap and "
                         "constant_lengths are then unused.", choices=_METHODS)
@@ -107,6 +108,17 @@ class IntegrateParams:
                                    "not show (touching the torso) is read off the deformed model "
                                    "('model') or interpolated in time from the frames that show "
                                    "it ('interpolate').", choices=("model", "interpolate"))
+    chain_spine_joints: int = param(1, "Method 'chains': trunk joints between the pelvis and the "
+                                    "neck: 1 the chest (the trunk path's middle); 2 also a "
+                                    "spine joint a quarter up the path; 3 also an upper chest "
+                                    "three quarters up (the "
+                                    "shoulders hang from the last; with chain_refine the spine "
+                                    "bends between the pelvis and the thorax).", minimum=1,
+                                    maximum=3)
+    chain_head: str = param("none", "Method 'chains': 'none' the head is one link from the neck "
+                            "to the head end; 'narrowing' a head joint splits it where the "
+                            "level-set areas of the head branch narrow (the neck).",
+                            choices=("none", "narrowing"))
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)
@@ -685,7 +697,8 @@ def _chains(structures, fits, frames, params, graphs):
                          trunk=params.chain_trunk, wrist=params.chain_wrist,
                          refine=params.chain_refine, symmetric=params.chain_symmetric,
                          arm_split=params.chain_arm_split,
-                         missing_arm=params.chain_missing_arm)
+                         missing_arm=params.chain_missing_arm,
+                         spine_joints=params.chain_spine_joints, head=params.chain_head)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     notes = cs.notes
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
