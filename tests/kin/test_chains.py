@@ -321,14 +321,16 @@ def _graph(spine, ends, areas=None):
     return np.array(nodes), np.array(edges, dtype=np.int64), np.array(area)
 
 
-def _bender(n_frames=16, bend=1.2, *, hand=None):
+def _bender(n_frames=16, bend=1.2, *, hand=None, arms_out=False):
     """A stick body bending its thorax forward (up to `bend` rad about the chest) while its
     arms and legs swing; returns graphs, targets, facing and the true joints per frame.
 
     The pelvis stands still (pelvis node 0.8 m up, chest 0.3 m above, neck node 0.3 m above
     the chest along the thorax); shoulders 0.28 m up the thorax, 0.18 m to each side; hips
     0.08 m below the pelvis node, 0.1 m to each side. With `hand` (m) the arms end `hand`
-    past a wrist whose level-set area is the least before the hand widens.
+    past a wrist whose level-set area is the least before the hand widens. With `arms_out` the
+    arms are held out sideways, within 0.15 rad of level, swinging forward and back, their
+    first node at the shoulder.
     """
     rng = np.random.default_rng(5)
     graphs, targets, truth = [], [], []
@@ -351,7 +353,15 @@ def _bender(n_frames=16, bend=1.2, *, hand=None):
                 sw = 0.6 * np.sin(2 * phase + (0 if sign > 0 else 1.0))
                 elbow = sh + 0.3 * (rot @ [np.sin(sw), -np.cos(sw), 0.0])
                 wrist = elbow + 0.26 * (rot @ [np.sin(sw + 0.7), -np.cos(sw + 0.7), 0.0])
-                pts = _sliding_nodes(np.array([sh, elbow, wrist]), 0.05, rng.uniform(0.05, 0.1))
+                offset = rng.uniform(0.05, 0.1)
+                if arms_out:
+                    el, az = 0.15 * np.sin(3 * phase + sign), 0.5 * np.sin(phase + sign)
+                    out = [np.sin(az) * np.cos(el), np.sin(el), -sign * np.cos(az) * np.cos(el)]
+                    elbow = sh + 0.3 * (rot @ out)
+                    wrist = elbow + 0.26 * (rot @ (np.array(out) + [0.3, 0.0, 0.0])) / np.linalg.norm(
+                        np.array(out) + [0.3, 0.0, 0.0])
+                    offset = 0.0
+                pts = _sliding_nodes(np.array([sh, elbow, wrist]), 0.05, offset)
                 tr[b] = (sh, elbow, wrist)
                 if hand is not None:
                     d = (wrist - elbow) / 0.26
@@ -646,3 +656,14 @@ def test_refine_with_a_jointed_spine_keeps_shoulders_and_lengths():
         assert np.max(err) < 0.025
     lengths = np.linalg.norm(cs.positions[:, 1:] - cs.positions[:, cs.parents[1:]], axis=2)
     np.testing.assert_allclose(lengths, np.broadcast_to(cs.lengths[1:], lengths.shape), atol=1e-9)
+
+
+def test_arms_held_out_sideways_take_their_shoulders_from_the_first_arm_node():
+    """Arms held out sideways give nearly parallel upper-arm lines whose crossing with the neck
+    node's level lies anywhere along them: the shoulders still come out where the arms leave
+    the trunk."""
+    graphs, targets, facing, truth = _bender(bend=0.0, arms_out=True)
+    cs = chain_structure(graphs, targets, facing)
+    for side in ("left", "right"):
+        err = _joint_error(cs, truth, f"{side}_shoulder", f"{side}_arm", 0)
+        assert np.max(err) < 0.02

@@ -1035,11 +1035,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     roots = {}
     for b in _LIMBS:
         rot, origin = frame_of[b]
-        pts, dirs = [], []
+        pts, dirs, firsts = [], [], []
         for f in np.flatnonzero(have[b] & tv):
             poly = polylines[f][b][1:]
             if len(poly) < 2:
                 continue
+            firsts.append(rot[f].T @ (poly[0] - origin[f]))
             cs = corners(poly, n_links[b])
             q = _resample(poly, RESAMPLE_M)
             near = int(np.argmin(np.linalg.norm(q - cs[1], axis=1)))
@@ -1052,10 +1053,18 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         if len(pts) == 0:
             raise ReebkinError(f"chains: branch {b} has no usable polyline in any frame; use "
                                "another integrate.chain_level, or method 'paper'")
-        # Prior: where the mean proximal line crosses the anchor node's trunk level.
+        # Prior: where the mean proximal line crosses the anchor node's trunk level. A limb held
+        # out sideways (its lines run more across than up the trunk) leaves that crossing, and
+        # its own lateral place, to chance: there the prior takes the lateral and forward place
+        # of the limb's first node past the anchor (where its level sets leave the trunk's).
         c0, d0 = pts.mean(axis=0), dirs.mean(axis=0)
-        t = (level - c0[1]) / d0[1] if abs(d0[1]) > _TINY else 0.0
-        roots[b] = nearest_point_to_lines(pts, dirs, prior=c0 + t * d0,
+        if abs(d0[0]) > abs(d0[1]):
+            first = np.median(np.array(firsts), axis=0)
+            prior = np.array([first[0], level, first[2]])
+        else:
+            t = (level - c0[1]) / d0[1] if abs(d0[1]) > _TINY else 0.0
+            prior = c0 + t * d0
+        roots[b] = nearest_point_to_lines(pts, dirs, prior=prior,
                                           weight=LINE_PRIOR_WEIGHT[b.split("_")[1]])
     if symmetric:
         # Mirror pairs about the trunk frame's sagittal plane (x is the left axis).
