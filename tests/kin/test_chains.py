@@ -667,3 +667,24 @@ def test_arms_held_out_sideways_take_their_shoulders_from_the_first_arm_node():
     for side in ("left", "right"):
         err = _joint_error(cs, truth, f"{side}_shoulder", f"{side}_arm", 0)
         assert np.max(err) < 0.02
+
+
+def test_refine_leaves_out_the_trunk_of_a_frame_without_its_arms():
+    """Frames 6-9 glue both hands to the pelvis and pull the trunk path 0.12 m aside (arms
+    lying on the torso shift its level sets' centroids): the fit keeps the spine where the
+    frames around them put it."""
+    graphs, targets, facing, _ = _bender(bend=0.0)
+    glued = list(graphs)
+    for f in (6, 7, 8, 9):
+        nodes, edges, areas = graphs[f]
+        nodes = nodes.copy()
+        nodes[1:4, 2] += 0.12
+        hands = [int(np.argmin(np.linalg.norm(nodes - targets[f, k], axis=1))) for k in (1, 2)]
+        glued[f] = (nodes, np.vstack([edges, [[h, 0] for h in hands]]), areas)
+    cs = chain_structure(glued, targets, facing, fallback=[g[:2] for g in graphs], refine=True,
+                         spine_joints=3,
+                         missing_arm="interpolate")
+    for name, want in (("spine", [0.0, 0.95, 0.0]), ("chest", [0.0, 1.1, 0.0])):
+        err = np.linalg.norm(cs.positions[6:10, cs.names.index(name)] - want, axis=1)
+        # Fitted to the shifted trunk points they would sit ~0.09 m aside.
+        assert np.max(err) < 0.03

@@ -1175,7 +1175,8 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window,
 
     The pelvis (with the first spine joint and the hips) and the thorax (the
     last spine joint, neck and shoulders) keep their shapes; the spine bends
-    at the joints between them.
+    at the joints between them. A frame without its arms (interpolated
+    there, or missing) is fitted to its head and legs only.
     """
     index = {n: j for j, n in enumerate(names)}
     lengths = _median_lengths(positions, parents)
@@ -1195,8 +1196,11 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window,
     out = positions.copy()
     for f in range(len(positions)):
         points, ends = {}, {}
+        # Arms lying on the torso merge with its level sets and pull their centroids aside: a
+        # frame that shows neither arm has a trunk path through an arm, not the spine.
+        armless = not have["left_arm"][f] and not have["right_arm"][f]
         for b in ("trunk",) + _FIVE:
-            if not have[b][f] or b not in polylines[f]:
+            if not have[b][f] or b not in polylines[f] or (b == "trunk" and armless):
                 continue
             poly = polylines[f][b]
             # A limb's polyline starts at its trunk anchor node, inside the torso.
