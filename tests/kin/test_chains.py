@@ -329,8 +329,8 @@ def _bender(n_frames=16, bend=1.2, *, hand=None, arms_out=False):
     the chest along the thorax); shoulders 0.28 m up the thorax, 0.18 m to each side; hips
     0.08 m below the pelvis node, 0.1 m to each side. With `hand` (m) the arms end `hand`
     past a wrist whose level-set area is the least before the hand widens. With `arms_out` the
-    arms are held out sideways, within 0.15 rad of level, swinging forward and back, their
-    first node at the shoulder.
+    arms are held out sideways (``"forward"``: forwards), within 0.15 rad of level, swinging
+    about the vertical, their first node at the shoulder.
     """
     rng = np.random.default_rng(5)
     graphs, targets, truth = [], [], []
@@ -357,6 +357,8 @@ def _bender(n_frames=16, bend=1.2, *, hand=None, arms_out=False):
                 if arms_out:
                     el, az = 0.15 * np.sin(3 * phase + sign), 0.5 * np.sin(phase + sign)
                     out = [np.sin(az) * np.cos(el), np.sin(el), -sign * np.cos(az) * np.cos(el)]
+                    if arms_out == "forward":
+                        out = [np.cos(az) * np.cos(el), np.sin(el), -sign * np.sin(az) * np.cos(el)]
                     elbow = sh + 0.3 * (rot @ out)
                     wrist = elbow + 0.26 * (rot @ (np.array(out) + [0.3, 0.0, 0.0])) / np.linalg.norm(
                         np.array(out) + [0.3, 0.0, 0.0])
@@ -658,11 +660,12 @@ def test_refine_with_a_jointed_spine_keeps_shoulders_and_lengths():
     np.testing.assert_allclose(lengths, np.broadcast_to(cs.lengths[1:], lengths.shape), atol=1e-9)
 
 
-def test_arms_held_out_sideways_take_their_shoulders_from_the_first_arm_node():
-    """Arms held out sideways give nearly parallel upper-arm lines whose crossing with the neck
-    node's level lies anywhere along them: the shoulders still come out where the arms leave
-    the trunk."""
-    graphs, targets, facing, truth = _bender(bend=0.0, arms_out=True)
+@pytest.mark.parametrize("held", [True, "forward"])
+def test_arms_held_out_take_their_shoulders_from_the_first_arm_node(held):
+    """Arms held out give nearly level upper-arm lines whose crossing with the neck node's
+    level lies anywhere along them: the shoulders still come out where the arms leave the
+    trunk."""
+    graphs, targets, facing, truth = _bender(bend=0.0, arms_out=held)
     cs = chain_structure(graphs, targets, facing)
     for side in ("left", "right"):
         err = _joint_error(cs, truth, f"{side}_shoulder", f"{side}_arm", 0)

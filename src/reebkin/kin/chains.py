@@ -46,6 +46,9 @@ _TINY = 1e-9
 # walking thigh swings widely (its lines meet well), an arm hardly (its lines are nearly
 # parallel, the crossing along them ill-posed, so the neck node's level decides).
 LINE_PRIOR_WEIGHT = {"leg": 0.01, "arm": 0.3}
+# Length of the mean of a limb's unit line directions below which they disagree too much (more
+# than ~60 degrees about their mean) for the mean line's crossing to place the limb's root.
+LINE_COHERENCE = 0.5
 # Share of the frames (those whose corners turn most) that give a link's length.
 SHARP_SHARE = 0.5
 _PLACEMENTS = ("compass", "ik")
@@ -1054,11 +1057,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             raise ReebkinError(f"chains: branch {b} has no usable polyline in any frame; use "
                                "another integrate.chain_level, or method 'paper'")
         # Prior: where the mean proximal line crosses the anchor node's trunk level. A limb held
-        # out sideways (its lines run more across than up the trunk) leaves that crossing, and
-        # its own lateral place, to chance: there the prior takes the lateral and forward place
-        # of the limb's first node past the anchor (where its level sets leave the trunk's).
+        # out (its lines run more across than up the trunk) or swung every way (they hardly
+        # agree) leaves that crossing, and its own place along them, to chance: there the prior
+        # takes the lateral and forward place of the limb's first node past the anchor (where
+        # its level sets leave the trunk's).
         c0, d0 = pts.mean(axis=0), dirs.mean(axis=0)
-        if abs(d0[0]) > abs(d0[1]):
+        if not (abs(d0[1]) > np.hypot(d0[0], d0[2]) and np.linalg.norm(d0) > LINE_COHERENCE):
             first = np.median(np.array(firsts), axis=0)
             prior = np.array([first[0], level, first[2]])
         else:
