@@ -56,6 +56,16 @@ def test_corners_reject_bad_polyline(bad):
         corners(bad, 2)
 
 
+def test_corners_of_a_polyline_far_longer_than_a_limb_stay_exact():
+    """A 20 m polyline (a root misplaced far off) is resampled coarsely, not into 1000 points
+    whose cubic corner search would need gigabytes."""
+    from reebkin.kin.chains import MAX_CORNER_SAMPLES
+
+    p = np.array([[0.0, 0, 0], [10.0, 0, 0], [10.0, 10.0, 0]])
+    np.testing.assert_allclose(corners(p, 2), p, atol=1e-9)
+    assert MAX_CORNER_SAMPLES ** 3 * 8 < 100e6
+
+
 def test_corners_of_short_polyline_interpolate():
     p = np.array([[0.0, 0, 0], [0.001, 0, 0]])
     got = corners(p, 3)

@@ -36,8 +36,10 @@ _LIMB_NAMES = {"arm": ("shoulder", "elbow", "wrist"), "leg": ("hip", "knee", "an
 _LIMBS = ("left_arm", "right_arm", "left_leg", "right_leg")
 _FIVE = ("head",) + _LIMBS
 # Spacing (m) at which a branch polyline is resampled before its corners are chosen (the
-# corner search is cubic in the samples).
+# corner search is cubic in the samples), and the most samples it takes: a polyline longer
+# than a limb (2.4 m) is resampled more coarsely, which keeps the search's memory near 50 MB.
 RESAMPLE_M = 0.02
+MAX_CORNER_SAMPLES = 121
 # Spacing (m) of the polyline samples a compass walk steps over (exact crossing between them).
 WALK_STEP_M = 0.005
 # Below this length (m) a vector has no direction.
@@ -315,7 +317,8 @@ def corners(polyline, n_links, *, step=RESAMPLE_M):
     n_links : int
         >= 1.
     step : float
-        Resampling spacing (m): the inner corners lie on the resampled polyline.
+        Resampling spacing (m): the inner corners lie on the resampled polyline;
+        coarser where it would give more than :data:`MAX_CORNER_SAMPLES` points.
 
     Returns
     -------
@@ -339,7 +342,7 @@ def corners(polyline, n_links, *, step=RESAMPLE_M):
         raise ValueError(f"polyline must be (k>=2, 3), not {polyline.shape}")
     if n_links < 1:
         raise ValueError(f"n_links must be >= 1, not {n_links}")
-    q = _resample(polyline, step)
+    q = _resample(polyline, max(step, _arc_length(polyline) / (MAX_CORNER_SAMPLES - 1)))
     n = len(q)
     if n < n_links + 1:
         s = np.linspace(0.0, 1.0, n_links + 1)
