@@ -899,18 +899,13 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     ----------
     Sec 2.4, 2.5 and 4 of the paper.
     """
-    if placement not in _PLACEMENTS:
-        raise ValueError(f"placement must be one of {_PLACEMENTS}, not {placement!r}")
-    if trunk not in _TRUNKS:
-        raise ValueError(f"trunk must be one of {_TRUNKS}, not {trunk!r}")
-    if wrist not in _WRISTS:
-        raise ValueError(f"wrist must be one of {_WRISTS}, not {wrist!r}")
-    if missing_arm not in _MISSING_ARMS:
-        raise ValueError(f"missing_arm must be one of {_MISSING_ARMS}, not {missing_arm!r}")
-    if spine_joints not in SPINE_NAMES:
-        raise ValueError(f"spine_joints must be one of {tuple(SPINE_NAMES)}, not {spine_joints!r}")
-    if head not in _HEADS:
-        raise ValueError(f"head must be one of {_HEADS}, not {head!r}")
+    for option, value, allowed in (("placement", placement, _PLACEMENTS), ("trunk", trunk, _TRUNKS),
+                                   ("wrist", wrist, _WRISTS),
+                                   ("missing_arm", missing_arm, _MISSING_ARMS),
+                                   ("spine_joints", spine_joints, tuple(SPINE_NAMES)),
+                                   ("head", head, _HEADS)):
+        if value not in allowed:
+            raise ValueError(f"{option} must be one of {allowed}, not {value!r}")
     spine_names = SPINE_NAMES[spine_joints]
     spine_share = _SPINE_SHARES[spine_joints]
     n_links = dict(LIMB_LINKS if n_links is None else n_links)
