@@ -6,8 +6,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reebkin.kin.refine import RefineWeights, impose_lengths, refine_frame
-from reebkin.kin.refine import (_Data, _advance, _curvature, _gap_jacobians, _motion, _nearest,
-                                _pose, _start_offsets, _terms, _tree)
+from reebkin.kin.refine import (_Data, _advance, _curvature, _gap_jacobians, _motion,
+                                _nearest_bones, _pose, _start_offsets, _terms, _tree)
 
 PARENTS = np.array([-1, 0, 1])
 LENGTHS = np.array([0.0, 1.0, 1.0])
@@ -93,10 +93,11 @@ def test_gap_jacobians_match_finite_differences():
 
 
 def test_nearest_picks_closest_segment():
-    starts = np.array([[0.0, 0, 0], [0.0, 5, 0]])
-    ends = np.array([[1.0, 0, 0], [1.0, 5, 0]])
-    k, t, gap = _nearest(np.array([[0.5, 1.0, 0], [2.0, 4.0, 0]]), starts, ends)
-    assert k.tolist() == [0, 1]
+    # Links 0 -> 1 along y = 0 and 2 -> 3 along y = 5, both open to each point.
+    x = np.array([[0.0, 0, 0], [1.0, 0, 0], [0.0, 5, 0], [1.0, 5, 0]])
+    end, t, gap = _nearest_bones(np.array([[0.5, 1.0, 0], [2.0, 4.0, 0]]), np.array([[1, 3], [1, 3]]),
+                                 x, np.array([-1, 0, -1, 2]))
+    assert end.tolist() == [1, 3]
     np.testing.assert_allclose(t, [0.5, 1.0])
     np.testing.assert_allclose(gap, [[0, 1, 0], [1, -1, 0]])
 

@@ -867,8 +867,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     Returns
     -------
     ChainStructure
-        Joints ``pelvis``, the spine joints, ``neck``, (``head``,) ``head_end`` and per limb its root joint,
-        bends and end (arms: ``<side>_shoulder, _elbow, _wrist, <side>_arm_end``;
+        Joints ``pelvis``, the spine joints, ``neck``, (``head``,) ``head_end``
+        and per limb its root joint, bends and end (arms: ``<side>_shoulder, _elbow, _wrist, <side>_arm_end``;
         legs: ``<side>_hip, _knee, _ankle, <side>_leg_end``; fewer with fewer
         links; with a `wrist`, arms of n links get ``<side>_wrist`` (or
         ``_hand`` after a third link) before the end), at most 25.
@@ -885,14 +885,18 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     the trunk frame at the point nearest to the lines of the limb's first
     straight piece over all frames (:func:`nearest_point_to_lines`), pulled
     weakly towards that line's crossing of the trunk level of the pelvis
-    (legs) or neck (arms) node. Pelvis: midpoint of the hips; chest: the
-    trunk path's midpoint; neck: the neck node (all fixed in the trunk
-    frame, the trunk is one rigid piece). Each limb polyline (root joint,
-    then the branch's nodes) is cut into its links by :func:`corners`;
-    every link gets its median length over the frames; the joints are then
-    stepped along each frame's polyline (:func:`compass_walk`) or placed by
-    :func:`two_link_ik`. The head is one link from the neck towards the head
-    end node. Lengths are thus exactly constant. The paper's conclusion asks
+    (legs) or neck (arms) node; where those lines run more across than up
+    the trunk, or hardly agree (:data:`LINE_COHERENCE`), towards the
+    lateral and forward place of the limb's first node past its anchor at
+    that level instead. Pelvis: midpoint of the hips; spine joints: their
+    shares of the trunk path; neck: the neck node (all fixed in the trunk
+    frame, the trunk is one rigid piece before `refine`). Each limb
+    polyline (root joint, then the branch's nodes) is cut into its links by
+    :func:`corners`; every link gets its median length over the frames; the
+    joints are then stepped along each frame's polyline
+    (:func:`compass_walk`) or placed by :func:`two_link_ik`. The head is one
+    link (two with a head joint) from the neck towards the head end node.
+    Lengths are thus exactly constant. The paper's conclusion asks
     for links kept inside the body: the corners lie on the medial axis.
 
     References
@@ -931,7 +935,6 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     have = {b: np.zeros(n_frames, dtype=bool) for b in ("trunk",) + _FIVE}
     from_model = {b: 0 for b in ("trunk",) + _FIVE}
     low, high = np.zeros((n_frames, 3)), np.zeros((n_frames, 3))
-    mid_trunk = np.zeros((n_frames, 3))
     on_trunk = np.zeros((n_frames, spine_joints, 3))      # the spine joints' path points
     halves = np.zeros((n_frames, 2, 3))          # axis of the trunk path's lower, upper half
     polylines = [dict() for _ in range(n_frames)]
@@ -976,7 +979,6 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         if have["trunk"][f]:
             spine = polylines[f]["trunk"]
             low[f], high[f] = spine[0], spine[-1]
-            mid_trunk[f] = _arc_point(spine, 0.5 * _arc_length(spine))
             on_trunk[f] = [_arc_point(spine, a * _arc_length(spine)) for a in spine_share]
             halves[f] = _half_axes(spine)
     if not np.any(have["trunk"]) or not all(np.any(have[b]) for b in _FIVE):
@@ -988,8 +990,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                      "graph: " + ", ".join(f"{b} {n} from the model" for b, n in
                                           from_model.items() if n) + "; the rest interpolated")
     tv = have["trunk"]
-    low, high, mid_trunk, on_trunk, halves = (_interp_invalid(x, tv)
-                                              for x in (low, high, mid_trunk, on_trunk, halves))
+    low, high, on_trunk, halves = (_interp_invalid(x, tv) for x in (low, high, on_trunk, halves))
     if facing is None:
         pairs = (("left_leg", "right_leg"), ("left_arm", "right_arm"))
         facing = facing_from_branches(
@@ -1003,8 +1004,10 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         if smooth_window:
             facing = _unit(smooth_tracks(facing, window=smooth_window))
     if smooth_window:
-        low, high, mid_trunk, on_trunk, halves = (
-            smooth_tracks(x, window=smooth_window) for x in (low, high, mid_trunk, on_trunk, halves))
+        low, high, on_trunk, halves = (smooth_tracks(x, window=smooth_window)
+                                       for x in (low, high, on_trunk, halves))
+    chest_at = spine_names.index("chest")
+    mid_trunk = on_trunk[:, chest_at]              # the chest sits at the trunk path's middle
     if trunk == "split":
         rot_low = trunk_frames(mid_trunk - halves[:, 0], mid_trunk, facing)
         org_low = mid_trunk
@@ -1025,7 +1028,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     # Each spine joint is fixed in the frame of its half of the trunk.
     spine_tracks = []
     for k, share in enumerate(spine_share):
-        if share == 0.5:
+        if k == chest_at:
             spine_tracks.append(middle)
             continue
         rot, origin = (rot_low, org_low) if share < 0.5 else (rot_high, org_high)
@@ -1064,8 +1067,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             first = np.median(np.array(firsts), axis=0)
             prior = np.array([first[0], level, first[2]])
         else:
-            t = (level - c0[1]) / d0[1] if abs(d0[1]) > _TINY else 0.0
-            prior = c0 + t * d0
+            prior = c0 + (level - c0[1]) / d0[1] * d0
         roots[b] = nearest_point_to_lines(pts, dirs, prior=prior,
                                           weight=LINE_PRIOR_WEIGHT[b.split("_")[1]])
     if symmetric:

@@ -88,18 +88,6 @@ class _Tree(NamedTuple):
     above: np.ndarray       # (G, G) float64: 1 where group i is above group j (row j, column i)
 
 
-def _nearest(points, starts, ends):
-    """Nearest of the segments (starts[k], ends[k]) to each point: (index, clamped t, gap)."""
-    d = ends - starts                                           # (s, 3)
-    r = points[:, None] - starts[None]                          # (p, s, 3)
-    t = np.clip(np.einsum("psc,sc->ps", r, d) / np.maximum(np.sum(d * d, axis=1), _TINY ** 2),
-                0.0, 1.0)
-    gap = r - t[..., None] * d[None]
-    k = np.argmin(np.sum(gap * gap, axis=2), axis=1)
-    rows = np.arange(len(points))
-    return k, t[rows, k], gap[rows, k]
-
-
 def _gap_jacobians(points, a, b, t):
     """d gap / d a and d gap / d b, (p, 3, 3) each, for gap = p - a - t (b - a), t clamped."""
     d = b - a
@@ -494,9 +482,9 @@ def refine_frame(joints, parents, lengths, *, branch_points, bones, end_points=N
         # Points before the start of the branch's first bone belong to the body it hangs
         # from (the crotch below the hips, the torso inside a shoulder): they would pull the
         # chain's root out along it.
-        first = ~np.isin(parents[idx], idx)
-        k, t, _ = _nearest(pts, x_prior[parents[idx]], x_prior[idx])
-        pts = pts[~(first[k] & (t <= 0.0))]
+        end, t, _ = _nearest_bones(pts, np.broadcast_to(idx, (len(pts), len(idx))), x_prior,
+                                   parents)
+        pts = pts[~(~np.isin(parents[end], idx) & (t <= 0.0))]
         points.append(pts)
         candidates.append(np.broadcast_to(idx, (len(pts), len(idx))))
     width = max((c.shape[1] for c in candidates), default=0)
