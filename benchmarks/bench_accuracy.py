@@ -28,6 +28,7 @@ from scipy.spatial.distance import cdist
 from reebkin.kin.cluster import ClusterParams, piecewise_structure
 from reebkin.kin.deform import DeformParams, fit_interval
 from reebkin.kin.integrate import IntegrateParams, integrate_structures
+from reebkin.mesh import read_ply
 from reebkin.kin.select import load_intervals
 from reebkin.reeb.graph import load_reeb_graph
 from reebkin.reeb.similarity import SimilarityParams
@@ -86,10 +87,15 @@ VARIANTS = {
     "missing_interpolate": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
                                      "chain_refine": True, "chain_symmetric": True,
                                      "chain_arm_split": True, "chain_missing_arm": "interpolate"}),
-    # config/config.yaml's integrate section: a jointed spine and a head joint on top.
+    # A jointed spine and a head joint on top (session 3's default run).
+    "spine_head": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                            "chain_refine": True, "chain_symmetric": True,
+                            "chain_arm_split": True, "chain_missing_arm": "interpolate",
+                            "chain_spine_joints": 3, "chain_head": "narrowing"}),
+    # config/config.yaml's integrate section: hanging arms the graphs lose found on the surface.
     "default_run": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
                              "chain_refine": True, "chain_symmetric": True,
-                             "chain_arm_split": True, "chain_missing_arm": "interpolate",
+                             "chain_arm_split": True, "chain_missing_arm": "surface",
                              "chain_spine_joints": 3, "chain_head": "narrowing"}),
 }
 
@@ -104,7 +110,7 @@ def _from_files(res, ds):
     return fits, structures
 
 
-def _run(variant, graphs, intervals, levels, frames, gt, sim, files=None):
+def _run(variant, graphs, intervals, levels, frames, gt, sim, mesh_dir, files=None):
     d_over, c_over, i_over = VARIANTS[variant][:3]
     fit_level = VARIANTS[variant][3] if len(VARIANTS[variant]) > 3 else None
     dp, cp = DeformParams(**d_over), ClusterParams(**c_over)
@@ -123,8 +129,11 @@ def _run(variant, graphs, intervals, levels, frames, gt, sim, files=None):
         level = ip.chain_level
     own = [(lv.centroid, lv.edges, lv.area) for lv in
            (graphs[int(f)].levels[min(level, len(graphs[int(f)].levels) - 1)] for f in frames)]
-    ks = integrate_structures(structures, fits, frames, params=ip, graphs=own)
-    loose = integrate_structures(structures, fits, frames, graphs=own,
+    surfaces = None
+    if ip.chain_missing_arm == "surface":
+        surfaces = [read_ply(mesh_dir / f"{int(f):06d}.mesh.ply")[0] for f in frames]
+    ks = integrate_structures(structures, fits, frames, params=ip, graphs=own, surfaces=surfaces)
+    loose = integrate_structures(structures, fits, frames, graphs=own, surfaces=surfaces,
                                  params=dataclasses.replace(ip, constant_lengths=False))
     seconds = time.perf_counter() - t0
     mm = 1000.0 * ks.positions
@@ -178,7 +187,7 @@ def main():
     gt = select_frames(load_groundtruth(gt_dir), frames)
     sim = SimilarityCache(graphs, params=SimilarityParams())
     files = _from_files(res, ds) if args.from_files else None
-    rows = [_run(v, graphs, intervals, levels, frames, gt, sim, files)
+    rows = [_run(v, graphs, intervals, levels, frames, gt, sim, res / "mesh" / ds, files)
             for v in args.variants.split(",")]
     ev = res / "eval" / ds
     cyl = _baseline(ev / "cylinder.summary.tsv", "matched_mm")

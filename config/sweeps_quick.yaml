@@ -19,7 +19,7 @@ integrate:
   chain_refine: true
   chain_symmetric: true
   chain_arm_split: true
-  chain_missing_arm: interpolate
+  chain_missing_arm: surface
   chain_spine_joints: 3
   chain_head: narrowing
 peer:

@@ -1,5 +1,6 @@
 """Tests of reebkin.kin.integrate and the cluster / integrate stages (Sec 2.5)."""
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -371,3 +372,23 @@ def test_trunk_with_children_is_kept():
     out = _prune_trunk_leaves(names, parents, ["trunk", "trunk", "left_arm"], [0] * 3,
                               np.zeros((1, 3, 3)), [])
     assert out[0] == names and out[1].tolist() == [-1, 0, 1]
+
+
+def test_integrate_chains_surface_arms_need_meshes_and_refine():
+    frames, positions, edges, _ = walker(n_frames=30)
+    fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
+    graphs = [(positions[f], edges) for f in range(len(frames))]
+    surface = IntegrateParams(method="chains", chain_smooth=5, chain_refine=True,
+                              chain_missing_arm="surface")
+    with pytest.raises(ReebkinError, match="--meshes"):
+        integrate_structures(structures, fits, frames, graphs=graphs, params=surface)
+    surfaces = [positions[f] for f in range(len(frames))]
+    with pytest.raises(ReebkinError, match="chain_refine"):
+        integrate_structures(structures, fits, frames, graphs=graphs, surfaces=surfaces,
+                             params=dataclasses.replace(surface, chain_refine=False))
+    # Every frame shows both arms: the surfaces are not needed, the joints are interpolate's.
+    k = integrate_structures(structures, fits, frames, graphs=graphs, surfaces=surfaces,
+                             params=surface)
+    ref = integrate_structures(structures, fits, frames, graphs=graphs, params=dataclasses.replace(
+        surface, chain_missing_arm="interpolate"))
+    np.testing.assert_array_equal(k.positions, ref.positions)

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import ReebkinError
 from .refine import impose_lengths, refine_frame
+from .sidearm import is_hanging, side_arm
 
 __all__ = ["ChainStructure", "LIMB_LINKS", "tree_paths", "branch_paths", "label_ends", "corners",
            "frame_branches", "facing_from_branches",
@@ -78,7 +79,7 @@ _TRUNKS = ("rigid", "split", "thorax")
 ARM_RATIO = 0.186 / 0.146
 ARM_RATIO_RANGE = (0.8, 1.6)
 _WRISTS = ("none", "area", "fraction")
-_MISSING_ARMS = ("model", "interpolate")
+_MISSING_ARMS = ("model", "interpolate", "surface")
 # Trunk joints between the pelvis and the neck, by their number, and their shares of the
 # trunk path's arc length: the chest at its middle (where the split trunk's two frames
 # meet, so no link crosses from one frame to the other), the spine and upper chest halfway
@@ -789,7 +790,8 @@ def facing_from_branches(low, high, lefts, rights, *, arc=LATERAL_ARC_M):
 def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_window=0,
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
                     trunk="rigid", wrist="none", refine=False, symmetric=False,
-                    arm_split=False, missing_arm="model", spine_joints=1, head="none"):
+                    arm_split=False, missing_arm="model", spine_joints=1, head="none",
+                    surfaces=None):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -841,10 +843,15 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         :data:`ARM_RATIO_RANGE` (a bend seldom seen, or a misplaced
         shoulder) is split at the anthropometric :data:`ARM_RATIO` of its
         length.
-    missing_arm : {"model", "interpolate"}
+    missing_arm : {"model", "interpolate", "surface"}
         An arm the frame's own graph does not show (touching the torso):
         read off the deformed model (`fallback`), or its joints interpolated
-        in time from the frames that show it.
+        in time from the frames that show it; ``"surface"``: interpolated,
+        then, where the nearest frames that show it have it hanging
+        (:func:`reebkin.kin.sidearm.is_hanging`), fitted to its centre line
+        traced down the side of the frame's surface
+        (:func:`reebkin.kin.sidearm.side_arm`); needs `surfaces` and
+        `refine`.
     spine_joints : {1, 2, 3}
         Trunk joints between the pelvis and the neck (:data:`SPINE_NAMES`):
         ``chest`` at the middle of the trunk path (arc length), ``spine`` a
@@ -863,6 +870,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         and the shapes of the pelvis (hips, chest) and thorax (neck,
         shoulders), then smooth them in time (`smooth_window`) and restore
         the exact lengths.
+    surfaces : sequence of (n_f, 3) float64, optional
+        Per frame the body's surface vertices, for ``missing_arm="surface"``.
 
     Returns
     -------
@@ -930,6 +939,11 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                          f"{n_frames} frames")
     if fallback is not None and len(fallback) != n_frames:
         raise ValueError(f"fallback has {len(fallback)} frames, not {n_frames}")
+    if missing_arm == "surface" and (surfaces is None or len(surfaces) != n_frames
+                                     or not refine):
+        raise ValueError(f"missing_arm='surface' needs refine=True and the surfaces of all "
+                         f"{n_frames} frames, not "
+                         f"{'none' if surfaces is None else len(surfaces)}")
     notes = []
     valid = np.zeros(n_frames, dtype=bool)
     have = {b: np.zeros(n_frames, dtype=bool) for b in ("trunk",) + _FIVE}
@@ -957,7 +971,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                     and not BRANCH_RATIO[0] <= _arc_length(poly) / max(_arc_length(model[b]), _TINY)
                     <= BRANCH_RATIO[1]):
                 poly = None           # a short cut through a loop, not the limb
-            if poly is None and b in model and not (missing_arm == "interpolate"
+            if poly is None and b in model and not (missing_arm != "model"
                                                     and b.endswith("arm")):
                 poly = model[b]
                 from_model[b] += 1
@@ -1166,7 +1180,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     parents = np.array(parents, dtype=np.int64)
     if refine:
         positions = _refine(positions, parents, names, branches, polylines, have, smooth_window,
-                            spine_names)
+                            spine_names, surfaces=surfaces if missing_arm == "surface" else None)
     lengths = _median_lengths(positions, parents)
     for note in notes:
         log.info("chains: %s", note)
@@ -1174,13 +1188,17 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                           positions=positions, lengths=lengths, valid=valid, notes=tuple(notes))
 
 
-def _refine(positions, parents, names, branches, polylines, have, smooth_window, spine_names):
+def _refine(positions, parents, names, branches, polylines, have, smooth_window, spine_names,
+            *, surfaces=None):
     """Every frame's joints fitted to its polylines (:mod:`reebkin.kin.refine`), smoothed.
 
     The pelvis (with the first spine joint and the hips) and the thorax (the
     last spine joint, neck and shoulders) keep their shapes; the spine bends
-    at the joints between them. A frame without its arms (interpolated
-    there, or missing) is fitted to its head and legs only.
+    at the joints between them. A frame without either arm (interpolated
+    there, or missing) is fitted to its head, legs and the arm it shows. With
+    `surfaces`, a frame whose missing arm hangs in the nearest frames that
+    show it is fitted again with that arm's centre line on the surface's
+    side (:func:`_side_arms`).
     """
     index = {n: j for j, n in enumerate(names)}
     lengths = _median_lengths(positions, parents)
@@ -1198,13 +1216,14 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window,
     for b in _FIVE:
         bones[b] = [j for j, br in enumerate(branches) if br == b and j not in roots]
     out = positions.copy()
+    fitted = []
     for f in range(len(positions)):
         points, ends = {}, {}
-        # Arms lying on the torso merge with its level sets and pull their centroids aside: a
-        # frame that shows neither arm has a trunk path through an arm, not the spine.
-        armless = not have["left_arm"][f] and not have["right_arm"][f]
+        # An arm lying on the torso merges with its level sets and pulls their centroids aside:
+        # a frame that lacks an arm has a trunk path drawn towards it, not along the spine.
+        lost_arm = not have["left_arm"][f] or not have["right_arm"][f]
         for b in ("trunk",) + _FIVE:
-            if not have[b][f] or b not in polylines[f] or (b == "trunk" and armless):
+            if not have[b][f] or b not in polylines[f] or (b == "trunk" and lost_arm):
                 continue
             poly = polylines[f][b]
             # A limb's polyline starts at its trunk anchor node, inside the torso.
@@ -1215,9 +1234,57 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window,
                 ends[max(bones[b])] = poly[-1]
         out[f] = refine_frame(positions[f], parents, lengths, branch_points=points, bones=bones,
                               end_points=ends, rigid_pairs=rigid)
+        fitted.append((points, ends))
+    if surfaces is not None:
+        _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones, rigid)
     if smooth_window:
         out = smooth_tracks(out, window=smooth_window)
     return impose_lengths(out, parents, lengths)
+
+
+def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones, rigid):
+    """Frames with a hanging arm the graph lost, fitted again with it on the surface (in place).
+
+    `fitted` holds each frame's branch points and end points of the first
+    fit. The trunk frame (left from the right to the left shoulder, up from
+    the pelvis to the neck, square to it) and the shoulders come from that
+    fit; the arm's joints start stepped along the traced centre line.
+    """
+    index = {n: j for j, n in enumerate(names)}
+    ls, rs, neck, pelvis = (index[n] for n in ("left_shoulder", "right_shoulder", "neck",
+                                               "pelvis"))
+    arms = {b: [j for j, br in enumerate(branches) if br == b] for b in ("left_arm", "right_arm")}
+    seen = {b: np.flatnonzero(have[b]) for b in arms}
+    frames = [out[f] for f in range(len(out))]
+    rotations = []
+    for x in frames:
+        left = _unit(x[ls] - x[rs])
+        up = x[neck] - x[pelvis]
+        up = _unit(up - (up @ left) * left)
+        rotations.append(np.stack([left, up, np.cross(left, up)], axis=1))
+    for f in range(len(out)):
+        points, ends = dict(fitted[f][0]), fitted[f][1]
+        start = out[f].copy()
+        found = False
+        for b, arm in arms.items():
+            if have[b][f]:
+                continue
+            before, after = seen[b][seen[b] < f], seen[b][seen[b] > f]
+            near = [g[k] for g, k in ((before, -1), (after, 0)) if len(g)]
+            if not near or not all(is_hanging(out[g, arm[0]], out[g, arm[-1]], rotations[g])
+                                   for g in near):
+                continue
+            reach = float(np.sum(lengths[arm[1:]]))
+            line = side_arm(surfaces[f], rotations[f], start[arm[0]],
+                            side=b.split("_")[0], reach=reach)
+            if len(line) == 0:
+                continue
+            points[b] = _resample(line[1:], RESAMPLE_M)
+            start[arm] = compass_walk(line, start[arm[0]], lengths[arm[1:]])
+            found = True
+        if found:
+            out[f] = refine_frame(start, parents, lengths, branch_points=points, bones=bones,
+                                  end_points=ends, rigid_pairs=rigid)
 
 
 def _median_lengths(positions, parents):

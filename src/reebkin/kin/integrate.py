@@ -107,7 +107,11 @@ class IntegrateParams:
     chain_missing_arm: str = param("model", "Method 'chains': an arm a frame's own Reeb graph does "
                                    "not show (touching the torso) is read off the deformed model "
                                    "('model') or interpolated in time from the frames that show "
-                                   "it ('interpolate').", choices=("model", "interpolate"))
+                                   "it ('interpolate'); 'surface' (needs chain_refine): "
+                                   "interpolated, then, where it hangs in the nearest frames "
+                                   "that show it, fitted to its centre line traced down the "
+                                   "side of the frame's surface mesh.",
+                                   choices=("model", "interpolate", "surface"))
     chain_spine_joints: int = param(1, "Method 'chains': trunk joints between the pelvis and the "
                                     "neck: 1 the chest (the trunk path's middle); 2 also a "
                                     "spine joint a quarter up the path; 3 also an upper chest "
@@ -419,7 +423,7 @@ def _assemble(per_interval, fits, source, frames, notes, what):
     return out
 
 
-def integrate_structures(structures, fits, frames, *, params=None, graphs=None):
+def integrate_structures(structures, fits, frames, *, params=None, graphs=None, surfaces=None):
     """One kinematic structure over all frames from the piecewise ones.
 
     Parameters
@@ -434,6 +438,9 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None):
     graphs : sequence of (nodes (m_f, 3), edges (e_f, 2)[, areas (m_f,)]) arrays, optional
         Each frame's own Reeb graph at the fitted level, for ``params.snap``
         and method 'chains' (the area shares for ``chain_wrist='area'``).
+    surfaces : sequence of (n_f, 3) float64, optional
+        Each frame's surface mesh vertices, for method 'chains' with
+        ``chain_missing_arm='surface'``.
 
     Returns
     -------
@@ -472,7 +479,7 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None):
                                "on this fit")
     frames = np.asarray(frames, dtype=np.int64).ravel()
     if params.method == "chains":
-        return _chains(structures, fits, frames, params, graphs)
+        return _chains(structures, fits, frames, params, graphs, surfaces)
     notes = []
     chosen = choose_branches(structures)
     if "trunk" not in chosen:
@@ -659,13 +666,22 @@ def _travel_facing(structures, perms, frames):
     return facing[np.argmin(np.abs(np.asarray(frames)[:, None] - centre[None]), axis=1)]
 
 
-def _chains(structures, fits, frames, params, graphs):
+def _chains(structures, fits, frames, params, graphs, surfaces):
     """Method 'chains': the compact constant-length structure of :mod:`reebkin.kin.chains`."""
     from .chains import chain_structure
 
     if graphs is None or len(graphs) != len(frames):
         raise ReebkinError("integrate.method 'chains' needs each frame's Reeb graph: pass --graphs "
                            "with the reeb stage's pattern")
+    if params.chain_missing_arm == "surface":
+        if surfaces is None or len(surfaces) != len(frames):
+            raise ReebkinError("integrate.chain_missing_arm 'surface' needs each frame's surface "
+                               "mesh: pass --meshes with the mesh stage's pattern")
+        if not params.chain_refine:
+            raise ReebkinError("integrate.chain_missing_arm 'surface' needs "
+                               "integrate.chain_refine: true; or use 'interpolate'")
+    else:
+        surfaces = None
     missing = [b for b in _FIVE if not any(f"{b}_end" in s.joint_names for s in structures)]
     if missing:
         raise ReebkinError(f"integrate.method 'chains': no interval labels branch(es) {missing}; "
@@ -698,7 +714,8 @@ def _chains(structures, fits, frames, params, graphs):
                          refine=params.chain_refine, symmetric=params.chain_symmetric,
                          arm_split=params.chain_arm_split,
                          missing_arm=params.chain_missing_arm,
-                         spine_joints=params.chain_spine_joints, head=params.chain_head)
+                         spine_joints=params.chain_spine_joints, head=params.chain_head,
+                         surfaces=surfaces)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     notes = cs.notes
     if any(not np.array_equal(p, np.arange(5)) for p in perms):

@@ -26,6 +26,9 @@ def add_arguments(parser):
                         help="Reeb graph JSON path pattern with {frame}; read only with "
                              "integrate.snap or integrate.method 'chains' (the fits already "
                              "carry the deformed graphs)")
+    parser.add_argument("--meshes", default=None,
+                        help="surface mesh PLY path pattern with {frame}; read only with "
+                             "integrate.chain_missing_arm 'surface'")
     parser.add_argument("--frames", type=parse_frames, required=True, help="all frames, e.g. 0-79")
     parser.add_argument("--fps", type=float, required=True,
                         help="frame rate of the dataset, written to the BVH")
@@ -59,6 +62,16 @@ def _own_graphs(pattern, fit_path, frames, level=None):
     return out
 
 
+def _surfaces(pattern, frames):
+    """Each frame's surface mesh vertices (n_f, 3) float64."""
+    from ..mesh import read_ply
+
+    if not pattern:
+        raise ReebkinError("integrate.chain_missing_arm 'surface' needs --meshes (the mesh "
+                           "stage's {frame} pattern)")
+    return [read_ply(pattern.format(frame=f"{f:06d}"))[0] for f in frames]
+
+
 def run(args):
     """Integrate, then write the structure, the joint table and the BVH."""
     start = time.perf_counter()
@@ -75,7 +88,10 @@ def run(args):
         graphs = _own_graphs(args.graphs, args.fits[0], frames, level=params.chain_level)
     else:
         graphs = _own_graphs(args.graphs, args.fits[0], frames) if params.snap else None
-    structure = integrate_structures(structures, fits, frames, params=params, graphs=graphs)
+    surfaces = (_surfaces(args.meshes, frames)
+                if params.method == "chains" and params.chain_missing_arm == "surface" else None)
+    structure = integrate_structures(structures, fits, frames, params=params, graphs=graphs,
+                                     surfaces=surfaces)
     fk_dev, trip = export_bvh(args.bvh, structure, fps=args.fps, order=params.bvh_order,
                               unit_scale=params.bvh_unit_scale)
     write_joints_table(args.joints, structure)
