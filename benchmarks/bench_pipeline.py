@@ -17,6 +17,11 @@ split into:
 CPU time is the fair figure on a shared machine (other processes stretch wall
 time, not CPU time); the wall times of the run come from its benchmark files.
 
+Then the evaluation phase alone (the baselines, the evaluation, the figures and
+the pictures, with what the report gathers from them) is run again on the
+finished directory with ``--forcerun`` of those rules, ``--eval-repeats`` times,
+and its median wall time is printed: the issue's budget for it is 30 s.
+
 Usage: ``python benchmarks/bench_pipeline.py [--cores 2] [--keep] [--no-replay]``.
 Writes ``benchmarks/out/bench_pipeline.csv`` (one row per stage and a total).
 """
@@ -50,6 +55,8 @@ _STEPS = re.compile(r"(\d+) of (\d+) steps \(100%\) done")
 # The stages that run per frame (the rest run per interval, per method or once).
 PER_FRAME = ("silhouettes", "hull", "mesh", "reeb")
 _SHELL = re.compile(r"^Shell command: (.*)$", re.M)
+# The evaluation phase: baselines, evaluation, figures and pictures (and the tables after them).
+EVAL_RULES = ("baseline", "baseline_budget", "evaluate", "figures", "picture", "segments")
 
 
 def make_scratch(dataset, *, name="walk"):
@@ -143,6 +150,16 @@ def analyse(jobs, walls, startup):
     return rows
 
 
+def eval_phase(scratch, *, cores, repeats):
+    """Wall s of each re-run of the evaluation phase (:data:`EVAL_RULES` forced) and its job count."""
+    walls, jobs = [], 0
+    for i in range(repeats):
+        wall, _, jobs = run_snakemake(scratch, cores=cores, extra=["--forcerun", *EVAL_RULES],
+                                      log_name=f"snakemake_eval_{i}.log")
+        walls.append(wall)
+    return walls, jobs
+
+
 def markdown(rows, run, qualify):
     out = io.StringIO()
     out.write("| stage | jobs | wall s in the run | wall s alone | CPU s | start-up CPU s | in-stage CPU s | "
@@ -183,6 +200,8 @@ def main():
     parser.add_argument("--keep", action="store_true", help="keep the scratch directory")
     parser.add_argument("--snakemake-args", default="", help="extra Snakemake arguments, space separated")
     parser.add_argument("--tag", default="", help="suffix of the CSV name")
+    parser.add_argument("--eval-repeats", type=int, default=3,
+                        help="re-runs of the evaluation phase alone (0: none)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
 
@@ -204,6 +223,12 @@ def main():
     startup = {c: startup_cpu(c) for c in {j["command"].split(":")[0] for j in jobs}}
     rows = analyse(jobs, walls, startup)
     print(markdown(rows, run, qualify))
+    if args.eval_repeats > 0:
+        eval_walls, eval_jobs = eval_phase(scratch, cores=args.cores, repeats=args.eval_repeats)
+        print(f"Evaluation phase alone ({', '.join(EVAL_RULES)} forced, {eval_jobs} jobs, "
+              f"--cores {args.cores}): median **{statistics.median(eval_walls):.1f} s** wall over "
+              f"{len(eval_walls)} runs ({', '.join(f'{w:.1f}' for w in eval_walls)} s; load average "
+              f"{os.getloadavg()[0]:.1f} after).")
     if args.keep:
         print(f"Scratch directory kept: {scratch}")
     else:
