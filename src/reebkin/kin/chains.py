@@ -887,7 +887,10 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     Each branch of each frame comes from the frame's own graph when its end
     node is found there (:func:`frame_branches`), else from the deformed
     model (Sec 2.4: the model keeps the five branches through osculations),
-    else it is interpolated in time from the frames that have it.
+    else it is interpolated in time from the frames that have it; with
+    ``missing_arm="surface"`` a lost arm that hangs where it is last and next
+    seen is traced on the frame's surface instead, once the frame's first
+    fit has placed its shoulders (Sec 2.4's osculation, read off the hull).
     Trunk frame per frame: origin halfway between the pelvis node (where the
     legs meet the path to the head) and the neck node (where the arms meet
     it), up along them, forward from `facing`. Hips and shoulders: fixed in
@@ -1254,10 +1257,10 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
     ls, rs, neck, pelvis = (index[n] for n in ("left_shoulder", "right_shoulder", "neck",
                                                "pelvis"))
     arms = {b: [j for j, br in enumerate(branches) if br == b] for b in ("left_arm", "right_arm")}
-    seen = {b: np.flatnonzero(have[b]) for b in arms}
-    frames = [out[f] for f in range(len(out))]
+    shown = {b: np.flatnonzero(have[b]) for b in arms}
+    first = out.copy()          # the refits below must not change which arms hang
     rotations = []
-    for x in frames:
+    for x in first:
         left = _unit(x[ls] - x[rs])
         up = x[neck] - x[pelvis]
         up = _unit(up - (up @ left) * left)
@@ -1269,9 +1272,9 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
         for b, arm in arms.items():
             if have[b][f]:
                 continue
-            before, after = seen[b][seen[b] < f], seen[b][seen[b] > f]
+            before, after = shown[b][shown[b] < f], shown[b][shown[b] > f]
             near = [g[k] for g, k in ((before, -1), (after, 0)) if len(g)]
-            if not near or not all(is_hanging(out[g, arm[0]], out[g, arm[-1]], rotations[g])
+            if not near or not all(is_hanging(first[g, arm[0]], first[g, arm[-1]], rotations[g])
                                    for g in near):
                 continue
             reach = float(np.sum(lengths[arm[1:]]))
