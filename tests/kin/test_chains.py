@@ -742,6 +742,7 @@ def test_missing_hanging_arm_found_on_the_surface():
         err = _joint_error(cs, truth, name, "left_arm", k)[list(lost)]
         was = _joint_error(interp, truth, name, "left_arm", k)[list(lost)]
         assert np.max(err) < 0.04 and np.max(was) > 0.1
+    assert "left_arm: 4 of 4 frame(s) without it traced on the surface" in cs.notes
     # Frames that show both arms are fitted as before.
     shown = [f for f in range(len(graphs)) if f not in lost and abs(f - 6.5) > 4]
     np.testing.assert_allclose(cs.positions[shown], interp.positions[shown], atol=1e-9)
@@ -757,6 +758,7 @@ def test_missing_arm_held_out_is_interpolated_not_traced():
     cs = chain_structure(glued, targets, facing, surfaces=surfaces, missing_arm="surface", **kw)
     interp = chain_structure(glued, targets, facing, missing_arm="interpolate", **kw)
     np.testing.assert_array_equal(cs.positions, interp.positions)
+    assert "left_arm: 0 of 2 frame(s) without it traced on the surface" in cs.notes
 
 
 @pytest.mark.parametrize("surfaces,refine", [(None, True), ([np.zeros((0, 3))], True),

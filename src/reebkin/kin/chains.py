@@ -1182,8 +1182,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     positions = np.stack(tracks, axis=1)
     parents = np.array(parents, dtype=np.int64)
     if refine:
-        positions = _refine(positions, parents, names, branches, polylines, have, smooth_window,
-                            spine_names, surfaces=surfaces if missing_arm == "surface" else None)
+        positions, traced = _refine(positions, parents, names, branches, polylines, have,
+                                    smooth_window, spine_names,
+                                    surfaces=surfaces if missing_arm == "surface" else None)
+        for b, count in traced.items():
+            notes.append(f"{b}: {count} of {int((~have[b]).sum())} frame(s) without it traced "
+                         "on the surface")
     lengths = _median_lengths(positions, parents)
     for note in notes:
         log.info("chains: %s", note)
@@ -1201,7 +1205,8 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window,
     there, or missing) is fitted to its head, legs and the arm it shows. With
     `surfaces`, a frame whose missing arm hangs in the nearest frames that
     show it is fitted again with that arm's centre line on the surface's
-    side (:func:`_side_arms`).
+    side (:func:`_side_arms`). Returns the joints and, per arm, the number
+    of frames so traced (empty without `surfaces`).
     """
     index = {n: j for j, n in enumerate(names)}
     lengths = _median_lengths(positions, parents)
@@ -1238,11 +1243,13 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window,
         out[f] = refine_frame(positions[f], parents, lengths, branch_points=points, bones=bones,
                               end_points=ends, rigid_pairs=rigid)
         fitted.append((points, ends))
+    traced = {}
     if surfaces is not None:
-        _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones, rigid)
+        traced = _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones,
+                            rigid)
     if smooth_window:
         out = smooth_tracks(out, window=smooth_window)
-    return impose_lengths(out, parents, lengths)
+    return impose_lengths(out, parents, lengths), traced
 
 
 def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones, rigid):
@@ -1252,6 +1259,7 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
     fit. The trunk frame (left from the right to the left shoulder, up from
     the pelvis to the neck, square to it) and the shoulders come from that
     fit; the arm's joints start stepped along the traced centre line.
+    Returns per arm the number of frames traced.
     """
     index = {n: j for j, n in enumerate(names)}
     ls, rs, neck, pelvis = (index[n] for n in ("left_shoulder", "right_shoulder", "neck",
@@ -1259,6 +1267,7 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
     arms = {b: [j for j, br in enumerate(branches) if br == b] for b in ("left_arm", "right_arm")}
     shown = {b: np.flatnonzero(have[b]) for b in arms}
     first = out.copy()          # the refits below must not change which arms hang
+    traced = {b: 0 for b in arms}
     rotations = []
     for x in first:
         left = _unit(x[ls] - x[rs])
@@ -1284,10 +1293,12 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
                 continue
             points[b] = _resample(line[1:], RESAMPLE_M)
             start[arm] = compass_walk(line, start[arm[0]], lengths[arm[1:]])
+            traced[b] += 1
             found = True
         if found:
             out[f] = refine_frame(start, parents, lengths, branch_points=points, bones=bones,
                                   end_points=ends, rigid_pairs=rigid)
+    return {b: n for b, n in traced.items() if not np.all(have[b])}
 
 
 def _median_lengths(positions, parents):
