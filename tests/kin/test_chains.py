@@ -770,3 +770,22 @@ def test_surface_missing_arm_needs_surfaces_and_refine(surfaces, refine):
     with pytest.raises(ValueError, match="surface"):
         chain_structure(graphs, targets, facing, refine=refine, missing_arm="surface",
                         surfaces=surfaces)
+
+
+def test_five_ended_frame_labelled_after_its_neighbours_when_the_model_drifts():
+    """Frame 0's model end-points have drifted: its head end-point 0.05 m above the left hand,
+    its left arm's 0.36 m from the head end, which alone swaps them; the next frame's labels
+    keep them (the hand moves 0.22 m from frame 0 to frame 1)."""
+    graphs, targets, facing, truth = _bender(bend=0.0)
+    nodes, edges = graphs[0][0], graphs[0][1]
+    head_end, hand = targets[0, 0].copy(), targets[0, 1].copy()
+    drifted = targets.copy()
+    drifted[0, 0] = hand + [0.0, 0.05, 0.0]
+    drifted[0, 1] = head_end + [0.3, -0.2, 0.0]
+    alone = label_ends(nodes, edges, dict(zip(FIVE, drifted[0])))
+    assert np.allclose(nodes[alone["head"]], hand)          # the model alone swaps them
+    cs = chain_structure(graphs, drifted, facing)
+    np.testing.assert_allclose(cs.positions[0, cs.names.index("head_end")], head_end, atol=1e-9)
+    assert any("labelled after their neighbours" in n and n.endswith(": 0") for n in cs.notes)
+    ref = chain_structure(graphs, targets, facing)
+    np.testing.assert_allclose(cs.positions, ref.positions, atol=1e-9)

@@ -58,6 +58,12 @@ _PLACEMENTS = ("compass", "ik")
 # Largest distance (m) of a frame's own end node from the deformed model's end-point: farther,
 # the end is another (spurious) tip and the branch is taken from the model.
 LABEL_DISTANCE_M = 0.15
+# Weight of each neighbouring frame's labelled end-points, against the deformed model's, in
+# the labelling of a five-ended graph: at an interval's far end the model may have drifted
+# far (an arm's end left at the knee), while the body moves little from one frame to the next.
+NEIGHBOUR_LABEL_WEIGHT = 1.0
+# Passes of the neighbour-aware labelling (it stops earlier once no label changes).
+_LABEL_PASSES = 5
 # Own branch arc length over the model's outside this range: a path cut short or led round a
 # loop (an arm touching the torso), not the limb.
 BRANCH_RATIO = (0.6, 1.6)
@@ -884,7 +890,10 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
 
     Notes
     -----
-    Each branch of each frame comes from the frame's own graph when its end
+    A five-ended graph is labelled after the deformed model's end-points and
+    its neighbouring frames' labels together (:data:`NEIGHBOUR_LABEL_WEIGHT`),
+    which keeps the labels through the model's drift at an interval's far
+    end. Each branch of each frame comes from the frame's own graph when its end
     node is found there (:func:`frame_branches`), else from the deformed
     model (Sec 2.4: the model keeps the five branches through osculations),
     else it is interpolated in time from the frames that have it; with
@@ -948,6 +957,10 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                          f"{n_frames} frames, not "
                          f"{'none' if surfaces is None else len(surfaces)}")
     notes = []
+    end_targets, relabelled = _neighbour_labels(graphs, end_targets, label_distance)
+    if relabelled:
+        notes.append(f"{len(relabelled)} frame(s) labelled after their neighbours rather than the "
+                     f"deformed model: {', '.join(map(str, relabelled))}")
     valid = np.zeros(n_frames, dtype=bool)
     have = {b: np.zeros(n_frames, dtype=bool) for b in ("trunk",) + _FIVE}
     from_model = {b: 0 for b in ("trunk",) + _FIVE}
@@ -1193,6 +1206,58 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         log.info("chains: %s", note)
     return ChainStructure(names=tuple(names), branches=tuple(branches), parents=parents,
                           positions=positions, lengths=lengths, valid=valid, notes=tuple(notes))
+
+
+def _neighbour_labels(graphs, end_targets, label_distance):
+    """End targets of the five-ended graphs relabelled with their neighbouring frames.
+
+    Each five-ended tree's end nodes are first matched to the deformed
+    model's end-points (:func:`label_ends`), any other graph's within
+    `label_distance`. Then, pass after pass, every five-ended tree is matched
+    again (least total cost) with the cost of an end node for a label being
+    its distance to the model's end-point plus, weighted by
+    :data:`NEIGHBOUR_LABEL_WEIGHT`, its distances to the previous and next
+    frames' end nodes of that label. Returns the targets (a relabelled tree's
+    own end nodes, so that :func:`frame_branches` finds its labels again) and
+    the frames whose labels changed.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    n = len(graphs)
+    ends, labelled = [None] * n, [None] * n
+    for f, graph in enumerate(graphs):
+        nodes, edges = graph[0], graph[1]
+        if not np.all(np.isfinite(end_targets[f])):
+            continue
+        tree = _is_five_tree(nodes, edges)
+        lab = label_ends(nodes, edges, dict(zip(_FIVE, end_targets[f])),
+                         max_distance=None if tree else label_distance)
+        labelled[f] = np.array([nodes[lab[b]] if b in lab else np.full(3, np.nan) for b in _FIVE])
+        if tree:
+            deg = np.bincount(np.asarray(edges).ravel(), minlength=len(nodes))
+            ends[f] = np.asarray(nodes)[deg == 1]
+    first = list(labelled)
+    for _ in range(_LABEL_PASSES):
+        current, changed = list(labelled), False
+        for f in (f for f in range(n) if ends[f] is not None):
+            cost = np.linalg.norm(end_targets[f][:, None] - ends[f][None], axis=2)
+            for g in (f - 1, f + 1):
+                if 0 <= g < n and current[g] is not None:
+                    d = np.linalg.norm(current[g][:, None] - ends[f][None], axis=2)
+                    cost = cost + NEIGHBOUR_LABEL_WEIGHT * np.where(np.isfinite(d), d, 0.0)
+            rows, cols = linear_sum_assignment(cost)
+            new = ends[f][cols[np.argsort(rows)]]
+            changed |= not np.array_equal(new, labelled[f])
+            labelled[f] = new
+        if not changed:
+            break
+    targets = np.array(end_targets, dtype=np.float64)
+    relabelled = []
+    for f in (f for f in range(n) if ends[f] is not None):
+        if not np.array_equal(labelled[f], first[f]):
+            targets[f] = labelled[f]
+            relabelled.append(f)
+    return targets, relabelled
 
 
 def _refine(positions, parents, names, branches, polylines, have, smooth_window, spine_names,
