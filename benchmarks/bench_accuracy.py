@@ -92,11 +92,17 @@ VARIANTS = {
                             "chain_refine": True, "chain_symmetric": True,
                             "chain_arm_split": True, "chain_missing_arm": "interpolate",
                             "chain_spine_joints": 3, "chain_head": "narrowing"}),
-    # config/config.yaml's integrate section: hanging arms the graphs lose found on the surface.
+    # Hanging arms the graphs lose found on the surface.
+    "surface_arms": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                              "chain_refine": True, "chain_symmetric": True,
+                              "chain_arm_split": True, "chain_missing_arm": "surface",
+                              "chain_spine_joints": 3, "chain_head": "narrowing"}),
+    # config/config.yaml's integrate section: a branch's end node weighs as one branch point.
     "default_run": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
                              "chain_refine": True, "chain_symmetric": True,
                              "chain_arm_split": True, "chain_missing_arm": "surface",
-                             "chain_spine_joints": 3, "chain_head": "narrowing"}),
+                             "chain_spine_joints": 3, "chain_head": "narrowing",
+                             "chain_end_weight": 1.0}),
 }
 
 

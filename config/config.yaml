@@ -23,6 +23,7 @@ integrate:
   chain_missing_arm: surface
   chain_spine_joints: 3
   chain_head: narrowing
+  chain_end_weight: 1.0
 
 # The per-frame kimimaro peer reduced to the same joint budget as the acquired structure (23).
 peer:

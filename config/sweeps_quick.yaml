@@ -22,6 +22,7 @@ integrate:
   chain_missing_arm: surface
   chain_spine_joints: 3
   chain_head: narrowing
+  chain_end_weight: 1.0
 peer:
   budget: 23
 sweeps: [cameras, voxel, resolution, sigma]

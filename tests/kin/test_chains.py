@@ -789,3 +789,32 @@ def test_five_ended_frame_labelled_after_its_neighbours_when_the_model_drifts():
     assert any("labelled after their neighbours" in n and n.endswith(": 0") for n in cs.notes)
     ref = chain_structure(graphs, targets, facing)
     np.testing.assert_allclose(cs.positions, ref.positions, atol=1e-9)
+
+
+def test_end_weight_pulls_the_end_joint_to_its_end_node():
+    """Each frame's left hand node is moved 0.06 m off the forearm's line: a heavier end node
+    draws the arm's end joint closer to it; the lengths hold whatever the weight."""
+    graphs, targets, facing, _ = _bender(bend=0.0)
+    moved = []
+    for f, (nodes, edges, areas) in enumerate(graphs):
+        nodes = nodes.copy()
+        hand = int(np.argmin(np.linalg.norm(nodes - targets[f, 1], axis=1)))
+        nodes[hand] += [0.0, 0.0, 0.06]
+        moved.append((nodes, edges, areas))
+    gap = {}
+    for w in (0.0, 4.0):
+        cs = chain_structure(moved, targets + [[0, 0, 0], [0, 0, 0.06], [0, 0, 0], [0, 0, 0],
+                                               [0, 0, 0]], facing, refine=True, end_weight=w)
+        end = cs.positions[:, cs.names.index("left_arm_end")]
+        gap[w] = np.mean(np.linalg.norm(end - (targets[:, 1] + [0, 0, 0.06]), axis=1))
+        lengths = np.linalg.norm(cs.positions[:, 1:] - cs.positions[:, cs.parents[1:]], axis=2)
+        np.testing.assert_allclose(lengths, np.broadcast_to(cs.lengths[1:], lengths.shape),
+                                   atol=1e-9)
+    assert gap[4.0] < gap[0.0] - 0.005
+
+
+@pytest.mark.parametrize("bad", [-1.0, float("nan")])
+def test_chain_structure_rejects_bad_end_weight(bad):
+    graphs, targets, facing, _ = _bender()
+    with pytest.raises(ValueError, match="end_weight"):
+        chain_structure(graphs, targets, facing, refine=True, end_weight=bad)

@@ -392,3 +392,18 @@ def test_integrate_chains_surface_arms_need_meshes_and_refine():
     ref = integrate_structures(structures, fits, frames, graphs=graphs, params=dataclasses.replace(
         surface, chain_missing_arm="interpolate"))
     np.testing.assert_array_equal(k.positions, ref.positions)
+
+
+def test_integrate_chains_end_weight_reaches_the_fit():
+    frames, positions, edges, _ = walker(n_frames=30)
+    fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
+    graphs = [(positions[f], edges) for f in range(len(frames))]
+    base = IntegrateParams(method="chains", chain_smooth=5, chain_refine=True)
+    light, heavy = (integrate_structures(structures, fits, frames, graphs=graphs,
+                                         params=dataclasses.replace(base, chain_end_weight=w))
+                    for w in (0.0, 4.0))
+    assert light.names == heavy.names
+    assert not np.allclose(light.positions, heavy.positions)
+    with pytest.raises(ValueError, match="end_weight"):
+        integrate_structures(structures, fits, frames, graphs=graphs,
+                             params=dataclasses.replace(base, chain_end_weight=-1.0))

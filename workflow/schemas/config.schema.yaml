@@ -757,6 +757,13 @@ properties:
           ''narrowing'' a head joint splits it where the level-set areas of the head branch narrow (the
           neck).'
         default: none
+      chain_end_weight:
+        type: number
+        minimum: 0.0
+        description: 'Method ''chains'' with chain_refine: weight of a branch''s end node in the per-frame
+          fit, against one of its branch points (the square root of its residual''s weight; reebkin.kin.refine.RefineWeights.ends):
+          1 weighs it as one branch point, more pulls the limb''s end joint to it.'
+        default: 2.0
       bvh_order:
         type: string
         enum:

@@ -19,7 +19,7 @@ import logging
 import numpy as np
 
 from ..errors import ReebkinError
-from .refine import impose_lengths, refine_frame
+from .refine import RefineWeights, impose_lengths, refine_frame
 from .sidearm import is_hanging, side_arm
 
 __all__ = ["ChainStructure", "LIMB_LINKS", "tree_paths", "branch_paths", "label_ends", "corners",
@@ -797,7 +797,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
                     trunk="rigid", wrist="none", refine=False, symmetric=False,
                     arm_split=False, missing_arm="model", spine_joints=1, head="none",
-                    surfaces=None):
+                    surfaces=None, end_weight=RefineWeights.ends):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -878,6 +878,9 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         the exact lengths.
     surfaces : sequence of (n_f, 3) float64, optional
         Per frame the body's surface vertices, for ``missing_arm="surface"``.
+    end_weight : float
+        With `refine`: the weight of a branch's end node against one branch
+        point (:attr:`reebkin.kin.refine.RefineWeights.ends`).
 
     Returns
     -------
@@ -951,6 +954,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                          f"{n_frames} frames")
     if fallback is not None and len(fallback) != n_frames:
         raise ValueError(f"fallback has {len(fallback)} frames, not {n_frames}")
+    if not end_weight >= 0:
+        raise ValueError(f"end_weight must be >= 0, not {end_weight}")
     if missing_arm == "surface" and (surfaces is None or len(surfaces) != n_frames
                                      or not refine):
         raise ValueError(f"missing_arm='surface' needs refine=True and the surfaces of all "
@@ -1197,7 +1202,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     if refine:
         positions, traced = _refine(positions, parents, names, branches, polylines, have,
                                     smooth_window, spine_names,
-                                    surfaces=surfaces if missing_arm == "surface" else None)
+                                    surfaces=surfaces if missing_arm == "surface" else None,
+                                    weights=RefineWeights(ends=end_weight))
         for b, count in traced.items():
             notes.append(f"{b}: {count} of {int((~have[b]).sum())} frame(s) without it traced "
                          "on the surface")
@@ -1261,7 +1267,7 @@ def _neighbour_labels(graphs, end_targets, label_distance):
 
 
 def _refine(positions, parents, names, branches, polylines, have, smooth_window, spine_names,
-            *, surfaces=None):
+            *, surfaces=None, weights=None):
     """Every frame's joints fitted to its polylines (:mod:`reebkin.kin.refine`), smoothed.
 
     The pelvis (with the first spine joint and the hips) and the thorax (the
@@ -1306,18 +1312,19 @@ def _refine(positions, parents, names, branches, polylines, have, smooth_window,
             if b != "trunk":
                 ends[max(bones[b])] = poly[-1]
         out[f] = refine_frame(positions[f], parents, lengths, branch_points=points, bones=bones,
-                              end_points=ends, rigid_pairs=rigid)
+                              end_points=ends, rigid_pairs=rigid, weights=weights)
         fitted.append((points, ends))
     traced = {}
     if surfaces is not None:
         traced = _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones,
-                            rigid)
+                            rigid, weights)
     if smooth_window:
         out = smooth_tracks(out, window=smooth_window)
     return impose_lengths(out, parents, lengths), traced
 
 
-def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones, rigid):
+def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones, rigid,
+               weights):
     """Frames with a hanging arm the graph lost, fitted again with it on the surface (in place).
 
     `fitted` holds each frame's branch points and end points of the first
@@ -1362,7 +1369,7 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
             found = True
         if found:
             out[f] = refine_frame(start, parents, lengths, branch_points=points, bones=bones,
-                                  end_points=ends, rigid_pairs=rigid)
+                                  end_points=ends, rigid_pairs=rigid, weights=weights)
     return {b: n for b, n in traced.items() if not np.all(have[b])}
 
 

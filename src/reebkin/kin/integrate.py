@@ -123,6 +123,12 @@ class IntegrateParams:
                             "to the head end; 'narrowing' a head joint splits it where the "
                             "level-set areas of the head branch narrow (the neck).",
                             choices=("none", "narrowing"))
+    chain_end_weight: float = param(2.0, "Method 'chains' with chain_refine: weight of a branch's "
+                                    "end node in the per-frame fit, against one of its branch "
+                                    "points (the square root of its residual's weight; "
+                                    "reebkin.kin.refine.RefineWeights.ends): 1 weighs it as one "
+                                    "branch point, more pulls the limb's end joint to it.",
+                                    minimum=0.0)
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)
@@ -715,6 +721,7 @@ def _chains(structures, fits, frames, params, graphs, surfaces):
                          arm_split=params.chain_arm_split,
                          missing_arm=params.chain_missing_arm,
                          spine_joints=params.chain_spine_joints, head=params.chain_head,
+                         end_weight=params.chain_end_weight,
                          surfaces=surfaces)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     notes = cs.notes
