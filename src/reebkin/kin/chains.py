@@ -1328,9 +1328,9 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
     """Frames with a hanging arm the graph lost, fitted again with it on the surface (in place).
 
     `fitted` holds each frame's branch points and end points of the first
-    fit. The trunk frame (left from the right to the left shoulder, up from
-    the pelvis to the neck, square to it) and the shoulders come from that
-    fit; the arm's joints start stepped along the traced centre line.
+    fit. The trunk frame (up from the pelvis to the neck, left from the right
+    to the left shoulder, square to it; :func:`trunk_frames`) and the
+    shoulders come from that fit; the arm's joints start stepped along the traced centre line.
     Returns per arm the number of frames traced.
     """
     index = {n: j for j, n in enumerate(names)}
@@ -1340,12 +1340,8 @@ def _side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, b
     shown = {b: np.flatnonzero(have[b]) for b in arms}
     first = out.copy()          # the refits below must not change which arms hang
     traced = {b: 0 for b in arms}
-    rotations = []
-    for x in first:
-        left = _unit(x[ls] - x[rs])
-        up = x[neck] - x[pelvis]
-        up = _unit(up - (up @ left) * left)
-        rotations.append(np.stack([left, up, np.cross(left, up)], axis=1))
+    rotations = trunk_frames(first[:, pelvis], first[:, neck], None,
+                             lateral=first[:, ls] - first[:, rs])
     for f in range(len(out)):
         points, ends = dict(fitted[f][0]), fitted[f][1]
         start = out[f].copy()
