@@ -1240,8 +1240,7 @@ def _neighbour_labels(graphs, end_targets, label_distance):
                          max_distance=None if tree else label_distance)
         labelled[f] = np.array([nodes[lab[b]] if b in lab else np.full(3, np.nan) for b in _FIVE])
         if tree:
-            deg = np.bincount(np.asarray(edges).ravel(), minlength=len(nodes))
-            ends[f] = np.asarray(nodes)[deg == 1]
+            ends[f] = labelled[f]         # a tree's five ends, each matched to a label
     first = list(labelled)
     for _ in range(_LABEL_PASSES):
         current, changed = list(labelled), False

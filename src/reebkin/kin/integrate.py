@@ -686,8 +686,6 @@ def _chains(structures, fits, frames, params, graphs, surfaces):
         if not params.chain_refine:
             raise ReebkinError("integrate.chain_missing_arm 'surface' needs "
                                "integrate.chain_refine: true; or use 'interpolate'")
-    else:
-        surfaces = None
     missing = [b for b in _FIVE if not any(f"{b}_end" in s.joint_names for s in structures)]
     if missing:
         raise ReebkinError(f"integrate.method 'chains': no interval labels branch(es) {missing}; "

@@ -57,9 +57,6 @@ class RefineWeights:
         Gap of a branch point to the nearest bone of its branch.
     ends : float
         Gap of a branch's end joint to the branch's end point.
-    lengths : float
-        Unused: the link lengths hold exactly by construction. Kept so that
-        configurations that name it stay valid.
     rigid : float
         Distance between two joints of a rigid pair against the pair's, for
         the pairs that do not tie links of one parent (see
@@ -70,7 +67,6 @@ class RefineWeights:
 
     points: float = 1.0
     ends: float = 2.0
-    lengths: float = 30.0
     rigid: float = 30.0
     prior: float = 0.05
 
@@ -172,11 +168,9 @@ def _start_offsets(joints, lengths, tree, shape_pairs):
     their distances.
     """
     parents = tree.parents
-    out = joints.copy()
     links = np.flatnonzero(parents >= 0)
-    d = joints[links] - joints[parents[links]]
-    n = np.linalg.norm(d, axis=1, keepdims=True)
-    out[links] = lengths[links, None] * np.where(n > _TINY, d / np.maximum(n, _TINY), 0.0)
+    out = impose_lengths(joints, parents, lengths)
+    out[links] -= out[parents[links]]
     by_group = {}
     for a, b, dist in shape_pairs:
         by_group.setdefault(tree.group_of[a], []).append((a, b, dist))
