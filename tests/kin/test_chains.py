@@ -46,15 +46,47 @@ def test_corners_recover_elbow_of_sliding_nodes():
 
 
 def test_chain_lengths_from_sliding_frames_are_true():
-    from reebkin.kin.chains import _link_lengths
+    from reebkin.kin.chains import _pooled_lengths
 
     rng = np.random.default_rng(0)
-    free = []
+    polys = []
     for angle in np.linspace(0.3, 1.2, 9):
         root, elbow, end = _bent(angle)
         nodes = _sliding_nodes(np.array([root, elbow, end]), 0.04, rng.uniform(0, 0.04))
-        free.append(corners(np.vstack([root, nodes[1:]]), 2, step=0.005))
-    np.testing.assert_allclose(_link_lengths(np.array(free)), [0.3, 0.25], atol=0.01)
+        polys.append(np.vstack([root, nodes[1:]]))
+    np.testing.assert_allclose(_pooled_lengths(polys, 2), [0.3, 0.25], atol=0.01)
+
+
+def test_pooled_lengths_let_the_bent_frames_decide():
+    # Twelve frames of a nearly straight, noisy arm and three bent ones: the straight
+    # frames cannot place the elbow, and pooling their costs with the bent frames'
+    # leaves it where the bent frames put it.
+    from reebkin.kin.chains import _pooled_lengths
+
+    rng = np.random.default_rng(1)
+    polys = []
+    for angle in [0.05] * 12 + [0.9, 1.0, 1.1]:
+        root, elbow, end = _bent(angle)
+        nodes = _sliding_nodes(np.array([root, elbow, end]), 0.04, rng.uniform(0, 0.04))
+        nodes[1:-1] += rng.normal(0.0, 0.004, size=nodes[1:-1].shape)
+        polys.append(np.vstack([root, nodes[1:]]))
+    np.testing.assert_allclose(_pooled_lengths(polys, 2), [0.3, 0.25], atol=0.015)
+
+
+def test_pooled_lengths_of_a_three_link_leg_and_degenerate_input():
+    from reebkin.kin.chains import _pooled_lengths
+
+    polys = []
+    for knee, ankle in ((0.4, 0.7), (0.9, 0.2), (0.6, 1.0)):
+        hip = np.zeros(3)
+        k = hip + 0.42 * np.array([np.sin(knee), -np.cos(knee), 0.0])
+        a = k + 0.40 * np.array([np.sin(knee - ankle), -np.cos(knee - ankle), 0.0])
+        toe = a + 0.14 * np.array([np.cos(knee - ankle), np.sin(knee - ankle), 0.0])
+        polys.append(_sliding_nodes(np.array([hip, k, a, toe]), 0.03, 0.0))
+    np.testing.assert_allclose(_pooled_lengths(polys, 3), [0.42, 0.40, 0.14], atol=0.015)
+    np.testing.assert_allclose(_pooled_lengths(polys, 1),
+                               np.median([np.linalg.norm(p[-1] - p[0]) for p in polys]))
+    assert np.all(_pooled_lengths([], 2) > 0) and np.all(_pooled_lengths([np.zeros((1, 3))], 2) < 1e-6)
 
 
 @pytest.mark.parametrize("bad", [np.zeros((1, 3)), np.zeros((4, 2)), np.zeros(3)])
@@ -818,3 +850,13 @@ def test_chain_structure_rejects_bad_end_weight(bad):
     graphs, targets, facing, _ = _bender()
     with pytest.raises(ValueError, match="end_weight"):
         chain_structure(graphs, targets, facing, refine=True, end_weight=bad)
+
+
+def test_arms_labelled_against_the_legs_chirality_are_swapped_back():
+    graphs, targets, facing, _ = _walker()
+    ref = chain_structure(graphs, targets, facing)
+    assert not any("swapped" in n for n in ref.notes)
+    mirrored = targets[:, [0, 2, 1, 3, 4]]                      # left arm on the right leg's side
+    got = chain_structure(graphs, mirrored, facing)
+    np.testing.assert_allclose(got.positions, ref.positions, atol=1e-12)
+    assert any("arms' left and right swapped" in n for n in got.notes)

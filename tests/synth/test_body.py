@@ -160,3 +160,22 @@ def test_cmu_bvh_body_is_closed_and_as_tall_as_its_skeleton():
         s = model.pose(motion.positions[f])
         assert mesh_edges_closed(s.faces) and _n_components(s.faces, len(s.vertices)) == 1
     assert model.rest_height() == pytest.approx(np.ptp(rest[:, 1]), rel=0.04)
+
+
+@pytest.mark.parametrize("flex_deg", [-30.0, 0.0, 30.0])
+def test_foot_follows_a_flexed_ankle(flex_deg):
+    # The toe end stays at the foot's tip however the ankle flexes: the foot is
+    # rigid with the ankle-to-toe bone, not with the shank.
+    rest, roles = stick_figure()
+    pose = rest.copy()
+    a, t = roles["l_ankle"], roles["l_toe"]
+    c, s = np.cos(np.radians(flex_deg)), np.sin(np.radians(flex_deg))
+    d = rest[t] - rest[a]
+    pose[t] = rest[a] + np.array([c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]])
+    voxel = 0.01
+    surf = BodyModel(rest, roles, voxel_size=voxel, blend=0.015, girth=1.0).pose(pose)
+    feet = surf.vertices[surf.part == BODY_PARTS.index("foot")]
+    gap = np.linalg.norm(feet - pose[t], axis=1)
+    assert gap.min() < 1.5 * voxel
+    along = (feet - pose[a]) @ (pose[t] - pose[a]) / np.linalg.norm(pose[t] - pose[a])
+    assert along.max() == pytest.approx(np.linalg.norm(d), abs=1.5 * voxel)

@@ -52,8 +52,8 @@ LINE_PRIOR_WEIGHT = {"leg": 0.01, "arm": 0.3}
 # Length of the mean of a limb's unit line directions below which they disagree too much (more
 # than ~60 degrees about their mean) for the mean line's crossing to place the limb's root.
 LINE_COHERENCE = 0.5
-# Share of the frames (those whose corners turn most) that give a link's length.
-SHARP_SHARE = 0.5
+# Steps of the arc-length shares at which a limb's inner corners are sought in every frame.
+POOLED_SHARES = 60
 _PLACEMENTS = ("compass", "ik")
 # Largest distance (m) of a frame's own end node from the deformed model's end-point: farther,
 # the end is another (spurious) tip and the branch is taken from the model.
@@ -966,6 +966,11 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     if relabelled:
         notes.append(f"{len(relabelled)} frame(s) labelled after their neighbours rather than the "
                      f"deformed model: {', '.join(map(str, relabelled))}")
+    agree, disagree = _chirality_votes(graphs, end_targets)
+    if disagree > agree:
+        end_targets = end_targets[:, [0, 2, 1, 3, 4]]
+        notes.append(f"arms' left and right swapped to agree with the legs': their left-right "
+                     f"spreads disagreed in {disagree} of {agree + disagree} five-ended frame(s)")
     valid = np.zeros(n_frames, dtype=bool)
     have = {b: np.zeros(n_frames, dtype=bool) for b in ("trunk",) + _FIVE}
     from_model = {b: 0 for b in ("trunk",) + _FIVE}
@@ -1158,7 +1163,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         kind = b.split("_")[1]
         labels = _LIMB_NAMES[kind]
         fr = free[b]
-        length = _link_lengths(fr[have[b]])
+        length = _pooled_lengths([polys[b][f] for f in np.flatnonzero(have[b])], n_links[b])
         if kind == "arm" and wrist != "none":
             hand, length, fr = _hand_link(fr, polys[b], have[b], length, hand_arcs.get(b, []),
                                           wrist)
@@ -1212,6 +1217,36 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         log.info("chains: %s", note)
     return ChainStructure(names=tuple(names), branches=tuple(branches), parents=parents,
                           positions=positions, lengths=lengths, valid=valid, notes=tuple(notes))
+
+
+def _chirality_votes(graphs, end_targets):
+    """Five-ended frames whose arms' left-right spread agrees, and disagrees, with the legs'.
+
+    The arms and the legs are labelled left and right each pair on its own
+    (by the facing of :func:`reebkin.kin.cluster.label_branches`); where that
+    facing is poor (a dancer who turns or hardly travels) one pair can come
+    out mirrored, and a body whose left arm is on its right leg's side has
+    no consistent trunk frame. Near the trunk, shoulders and hips lie left
+    and right of it whatever the limbs do, so the spreads at
+    :data:`LATERAL_ARC_M` along the branches tell.
+    """
+    agree = disagree = 0
+    for f, graph in enumerate(graphs):
+        nodes, edges = graph[0], graph[1]
+        if not (np.all(np.isfinite(end_targets[f])) and _is_five_tree(nodes, edges)):
+            continue
+        own = frame_branches(nodes, edges, end_targets[f])
+        if own is None or len(own) < 6:
+            continue
+        up = _unit(own["trunk"][-1] - own["trunk"][0])
+        spread = []
+        for lb, rb in (("left_leg", "right_leg"), ("left_arm", "right_arm")):
+            d = _arc_point(own[lb], LATERAL_ARC_M) - _arc_point(own[rb], LATERAL_ARC_M)
+            spread.append(d - (d @ up) * up)
+        dot = float(spread[0] @ spread[1])
+        agree += dot > 0
+        disagree += dot < 0
+    return agree, disagree
 
 
 def _neighbour_labels(graphs, end_targets, label_distance):
@@ -1421,33 +1456,68 @@ def _hand_link(free, polys, have, length, arcs, wrist):
         track[f, :-1] = corners(arm, n_links) if len(arm) > 1 else arm[0]
         track[f, -1] = poly[-1]
     track = _interp_invalid(track, have)
-    arm_lengths = _link_lengths(track[have, :-1])
+    arm_lengths = _pooled_lengths([_cut(polys[f], max(_arc_length(polys[f]) - hand_arc, _TINY))
+                                   for f in np.flatnonzero(have)], n_links)
     hand = float(np.median(np.linalg.norm(track[have, -1] - track[have, -2], axis=1)))
     return hand, np.r_[arm_lengths, max(hand, _TINY)], track
 
 
-def _link_lengths(free):
-    """Median length of each link over the frames where its inner end corners bend most.
+def _pooled_lengths(polylines, n_links):
+    """Link lengths of a limb from inner corners at arc-length shares common to all frames.
 
-    `free` (F, L+1, 3): per-frame corners. A corner on a nearly straight
-    stretch is placed by noise, so each link's length is the median over the
-    :data:`SHARP_SHARE` of frames where its sharper-doubted inner corner turns most.
+    Parameters
+    ----------
+    polylines : sequence of (k_f, 3) float64
+        Per frame the limb's polyline from its root joint.
+    n_links : {1, 2, 3}
+
+    Returns
+    -------
+    (n_links,) float64
+        Per link the median over the frames of the distance between its
+        corners.
+
+    Notes
+    -----
+    The corners split each frame's resampled polyline at the same shares of
+    its arc length (a grid of :data:`POOLED_SHARES` steps), chosen for the
+    least squared distance of the points to the links summed over all
+    frames. A frame whose limb is nearly straight costs about the same
+    wherever its corner sits, so the bent frames decide; per-frame corners
+    (:func:`corners`) on a straight limb are placed by noise, and their
+    medians drift with the data.
     """
-    seg = np.diff(free, axis=1)                                # (F, L, 3)
-    n_links = seg.shape[1]
-    u = seg / np.maximum(np.linalg.norm(seg, axis=2, keepdims=True), _TINY)
-    turn = np.arccos(np.clip(np.sum(u[:, :-1] * u[:, 1:], axis=2), -1.0, 1.0))  # (F, L-1)
-    out = []
-    for k in range(n_links):
-        inner = [turn[:, c] for c in (k - 1, k) if 0 <= c < n_links - 1]
-        lengths = np.linalg.norm(seg[:, k], axis=1)
-        if not inner:
-            out.append(float(np.median(lengths)))
+    grid = np.linspace(0.0, 1.0, POOLED_SHARES + 1)
+    total, kept = 0.0, []
+    for poly in polylines:
+        if len(poly) < 2:
             continue
-        sharp = np.min(inner, axis=0)
-        keep = sharp >= np.quantile(sharp, 1.0 - SHARP_SHARE)
-        out.append(float(np.median(lengths[keep])))
-    return np.maximum(np.array(out), _TINY)
+        q = _resample(poly, max(RESAMPLE_M, _arc_length(poly) / (MAX_CORNER_SAMPLES - 1)))
+        n = len(q)
+        if n < n_links + 2:
+            continue
+        idx = np.round(grid * (n - 1)).astype(np.int64)
+        kept.append((q, idx))
+        if n_links == 1:
+            continue
+        # Degenerate splits (a corner on an end or on the other corner) cost the most
+        # any split can, so they never win.
+        cost = _segment_costs(q)
+        worst = float(np.max(cost[np.isfinite(cost)]))
+        cost = np.where(np.isfinite(cost), cost, 2.0 * worst + 1.0)
+        if n_links == 2:
+            total = total + cost[0, idx] + cost[idx, n - 1]
+        else:
+            total = total + (cost[0, idx][:, None] + cost[idx[:, None], idx[None, :]]
+                             + cost[idx, n - 1][None, :])
+    if not kept:
+        return np.full(n_links, _TINY)
+    inner = () if n_links == 1 else np.unravel_index(int(np.argmin(total)), np.shape(total))
+    lengths = []
+    for q, idx in kept:
+        pts = np.vstack([q[:1], q[[idx[k] for k in inner]], q[-1:]])
+        lengths.append(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+    return np.maximum(np.median(np.array(lengths), axis=0), _TINY)
 
 
 def _ik_chain(free, length):

@@ -169,6 +169,13 @@ class BodyModel:
             r_heel, r_toe = 0.55 * drop * g, 0.42 * drop * g
             heel = np.array([drop - r_heel, -(_HEEL_BACK * reach - r_heel), 0.0])
             toe = np.array([drop - r_toe, reach - r_toe, 0.0])
+            # Shaped in the shank's frame, carried by the foot's own bones: the
+            # ankle flexes, and a foot that kept the shank's frame would leave
+            # the toe joint outside the body (by up to 5 cm on the CMU walk).
+            bone = np.stack(_foot_bone_frame(p[f"{side}_knee"], p[f"{side}_ankle"], p[f"{side}_toe"],
+                                             _rest_forward(p)))
+            shank = np.stack((u, f, s))
+            heel, toe = heel @ shank @ bone.T, toe @ shank @ bone.T
             foot[side] = {"heel": heel, "toe": toe, "r_heel": r_heel, "r_toe": r_toe}
         return radii, foot
 
@@ -236,7 +243,7 @@ class BodyModel:
             tip_r = 0.6 * r["wrist"]
             cone(s("wrist"), s("wrist") + hand_dir * max(hand_len - tip_r, tip_r), 0.9 * r["wrist"], tip_r, "hand")
             f = self._foot[side]
-            frame = np.stack(_foot_frame(s("knee"), s("ankle"), s("toe"), forward))
+            frame = np.stack(_foot_bone_frame(s("knee"), s("ankle"), s("toe"), forward))
             heel, toe = f["heel"] @ frame + s("ankle"), f["toe"] @ frame + s("ankle")
             cone(heel, toe, f["r_heel"], f["r_toe"], "foot")
             cone(s("ankle"), 0.5 * (heel + toe), r["ankle"], f["r_heel"], "foot")
@@ -459,6 +466,24 @@ def _foot_frame(knee, ankle, toe, forward):
     if np.linalg.norm(f) < 1e-3:
         f = forward - (forward @ u) * u
     f = f / max(float(np.linalg.norm(f)), _TINY)
+    return u, f, np.cross(u, f)
+
+
+def _foot_bone_frame(knee, ankle, toe, forward):
+    """Rows (across the foot towards the sole, along the foot to the toe, side).
+
+    Rigid with the foot's bones: the second row is the ankle-to-toe line, the
+    first the shank's direction made perpendicular to it.
+    """
+    f = toe - ankle
+    if np.linalg.norm(f) < 1e-3:
+        f = forward
+    f = f / max(float(np.linalg.norm(f)), _TINY)
+    u = ankle - knee
+    u = u - (u @ f) * f
+    if np.linalg.norm(u) < 1e-3:
+        u = _any_perpendicular(f)
+    u = u / max(float(np.linalg.norm(u)), _TINY)
     return u, f, np.cross(u, f)
 
 
