@@ -860,3 +860,21 @@ def test_arms_labelled_against_the_legs_chirality_are_swapped_back():
     got = chain_structure(graphs, mirrored, facing)
     np.testing.assert_allclose(got.positions, ref.positions, atol=1e-12)
     assert any("arms' left and right swapped" in n for n in got.notes)
+
+
+def test_neck_of_a_frame_with_both_arms_lost_keeps_its_place():
+    """Frames 4-7 glue both hands to the pelvis node: with their stand-ins the arms' junction
+    would be found at the pelvis; the neck node is put the head's usual path length below
+    the head end instead, and the trunk frame's fixed places are learnt from the other frames."""
+    graphs, targets, facing, _ = _walker()
+    ref = chain_structure(graphs, targets, facing, missing_arm="interpolate")
+    glued = list(graphs)
+    for f in (4, 5, 6, 7):
+        nodes, edges = graphs[f]
+        hands = np.flatnonzero(np.bincount(edges.ravel(), minlength=len(nodes)) == 1)[1:3]
+        glued[f] = (nodes, np.vstack([edges, [[hands[0], 0], [hands[1], 0]]]))
+    cs = chain_structure(glued, targets, facing, missing_arm="interpolate")
+    for name in ("neck", "left_hip", "right_hip", "chest"):
+        j = ref.names.index(name)
+        gap = np.linalg.norm(cs.positions[:, j] - ref.positions[:, j], axis=1)
+        assert gap.max() < 0.02, (name, gap.round(3))

@@ -54,6 +54,9 @@ LINE_PRIOR_WEIGHT = {"leg": 0.01, "arm": 0.3}
 LINE_COHERENCE = 0.5
 # Steps of the arc-length shares at which a limb's inner corners are sought in every frame.
 POOLED_SHARES = 60
+# Fewest frames showing both arms from which the trunk frame's fixed places are learnt;
+# with fewer, every frame with a trunk counts.
+MIN_FIT_FRAMES = 3
 _PLACEMENTS = ("compass", "ik")
 # Largest distance (m) of a frame's own end node from the deformed model's end-point: farther,
 # the end is another (spurious) tip and the branch is taken from the model.
@@ -980,6 +983,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     polylines = [dict() for _ in range(n_frames)]
     hand_arcs = {b: [] for b in ("left_arm", "right_arm")}
     head_arcs = []
+    shows_arms = np.zeros(n_frames, dtype=bool)   # own trunk, head and both arms
+    lost_arm, head_paths = [None] * n_frames, []
     for f, graph in enumerate(graphs):
         nodes, edges = graph[0], graph[1]
         # A five-ended tree labels itself by the count; any other graph only where its ends
@@ -1016,11 +1021,26 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                 raise ValueError("head='narrowing' needs each graph's node areas (nodes, edges, areas)")
             if "head" in own and polylines[f].get("head") is own["head"]:
                 head_arcs.append(_own_wrist_arc(own["head"], nodes, graph[2], reach=HEAD_REACH_M))
-        if have["trunk"][f]:
-            spine = polylines[f]["trunk"]
-            low[f], high[f] = spine[0], spine[-1]
-            on_trunk[f] = [_arc_point(spine, a * _arc_length(spine)) for a in spine_share]
-            halves[f] = _half_axes(spine)
+        if "head" in own and polylines[f].get("trunk") is own.get("trunk"):
+            shows_arms[f] = "left_arm" in own and "right_arm" in own
+            if not shows_arms[f]:
+                lost_arm[f] = np.vstack([own["trunk"], own["head"][1:]])
+            else:
+                head_paths.append(_arc_length(own["head"]))
+    # An arm lost on the torso leaves no junction where it leaves the trunk: the neck node
+    # found with its stand-in lies wherever the hand does, often at the waist. Such a
+    # frame's neck node is put the head branch's usual path length (over the frames that
+    # show both arms) below its head end instead.
+    for f, path in enumerate(lost_arm):
+        if path is not None and head_paths:
+            keep = _arc_length(path) - float(np.median(head_paths))
+            if keep > RESAMPLE_M:
+                polylines[f]["trunk"] = _cut(path, keep)
+    for f in np.flatnonzero(have["trunk"]):
+        spine = polylines[f]["trunk"]
+        low[f], high[f] = spine[0], spine[-1]
+        on_trunk[f] = [_arc_point(spine, a * _arc_length(spine)) for a in spine_share]
+        halves[f] = _half_axes(spine)
     if not np.any(have["trunk"]) or not all(np.any(have[b]) for b in _FIVE):
         raise ReebkinError("no frame's own Reeb graph (nor the deformed model) shows the trunk "
                            "and all five branches; use another integrate.chain_level, or "
@@ -1056,7 +1076,11 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         org_low = 0.5 * (low + high)
     # The trunk path's middle is fixed in the pelvis frame and is the thorax frame's origin:
     # the trunk links keep their lengths.
-    middle_local = np.median(_to_local(rot_low, org_low, mid_trunk)[tv], axis=0)
+    # The fixed places in the trunk frame (spine joints, neck, limb roots) are learnt
+    # from the frames whose own graph shows both arms, when there are a few: elsewhere
+    # the neck node, and with it the trunk frame, is an estimate.
+    fit = tv & shows_arms if np.count_nonzero(tv & shows_arms) >= MIN_FIT_FRAMES else tv
+    middle_local = np.median(_to_local(rot_low, org_low, mid_trunk)[fit], axis=0)
     middle = _to_world(rot_low, org_low, middle_local)
     if trunk == "rigid":
         rot_high, org_high = rot_low, org_low
@@ -1072,15 +1096,15 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             spine_tracks.append(middle)
             continue
         rot, origin = (rot_low, org_low) if share < 0.5 else (rot_high, org_high)
-        local = np.median(_to_local(rot, origin, on_trunk[:, k])[tv], axis=0)
+        local = np.median(_to_local(rot, origin, on_trunk[:, k])[fit], axis=0)
         spine_tracks.append(_to_world(rot, origin, local))
-    ok = np.flatnonzero(tv)
+    ok = np.flatnonzero(fit)
     # Pass 1: the limb's first straight piece per frame, from its first own node.
     roots = {}
     for b in _LIMBS:
         rot, origin = frame_of[b]
         pts, dirs, firsts = [], [], []
-        for f in np.flatnonzero(have[b] & tv):
+        for f in np.flatnonzero(have[b] & fit):
             poly = polylines[f][b][1:]
             if len(poly) < 2:
                 continue

@@ -223,7 +223,7 @@ def synthesise_dataset(out_dir, *, name, source, params, seed):
     --------
     >>> import tempfile, json, pathlib
     >>> d = pathlib.Path(tempfile.mkdtemp()) / "tiny"
-    >>> p = SynthParams(n_cameras=2, width=40, height=30, ring_heights=(1.5,), body_voxel_size=0.03)
+    >>> p = SynthParams(n_cameras=2, width=40, height=30, ring_heights=(1.5,), body_voxel_size=0.025)
     >>> _ = synthesise_dataset(d, name="tiny", source={"kind": "deepmimic", "clip": "walk", "max_frames": 2},
     ...                        params=p, seed=0)
     >>> json.loads((d / "dataset.json").read_text())["cameras"]
