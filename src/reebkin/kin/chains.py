@@ -6,8 +6,9 @@ constant link lengths: per frame the five branches and the trunk are read
 off that frame's own Reeb graph (its nodes are level-set centroids, on the
 medial axis); the limb roots (hips, shoulders), which no node represents,
 are the points nearest to the limbs' proximal axis lines in a trunk-fixed
-frame over all frames; each limb is cut into its rigid pieces per frame,
-each link gets the median length over the frames, and the joints are
+frame over all frames; each limb is cut into its rigid pieces at arc-length
+shares common to all frames, each link gets the median of those pieces'
+lengths, and the joints are
 stepped along each frame's branch (or placed by a two-link inverse
 kinematics); optionally all of a frame's joints are then fitted together
 onto its branch polylines (:mod:`reebkin.kin.refine`).
@@ -908,7 +909,11 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     fit has placed its shoulders (Sec 2.4's osculation, read off the hull).
     Trunk frame per frame: origin halfway between the pelvis node (where the
     legs meet the path to the head) and the neck node (where the arms meet
-    it), up along them, forward from `facing`. Hips and shoulders: fixed in
+    it), up along them, forward from `facing`; in a frame that lost an arm on
+    the torso the neck node is the head branch's usual path length below the
+    head end, and the arms' labels are swapped first when their left-right
+    spread disagrees with the legs' in most frames. The fixed places below are
+    learnt from the frames that show both arms. Hips and shoulders: fixed in
     the trunk frame at the point nearest to the lines of the limb's first
     straight piece over all frames (:func:`nearest_point_to_lines`), pulled
     weakly towards that line's crossing of the trunk level of the pelvis
@@ -918,8 +923,9 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     that level instead. Pelvis: midpoint of the hips; spine joints: their
     shares of the trunk path; neck: the neck node (all fixed in the trunk
     frame, the trunk is one rigid piece before `refine`). Each limb
-    polyline (root joint, then the branch's nodes) is cut into its links by
-    :func:`corners`; every link gets its median length over the frames; the
+    polyline (root joint, then the branch's nodes) is cut into its links at
+    the arc-length shares that fit all frames best (as :func:`corners` does
+    for one frame); every link gets its median length over the frames; the
     joints are then stepped along each frame's polyline
     (:func:`compass_walk`) or placed by :func:`two_link_ik`. The head is one
     link (two with a head joint) from the neck towards the head end node.
