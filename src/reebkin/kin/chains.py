@@ -1193,12 +1193,13 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         kind = b.split("_")[1]
         labels = _LIMB_NAMES[kind]
         fr = free[b]
-        length = _pooled_lengths([polys[b][f] for f in np.flatnonzero(have[b])], n_links[b])
         if kind == "arm" and wrist != "none":
-            hand, length, fr = _hand_link(fr, polys[b], have[b], length, hand_arcs.get(b, []),
-                                          wrist)
+            hand, length, fr = _hand_link(fr, polys[b], have[b], n_links[b],
+                                          hand_arcs.get(b, []), wrist)
             labels = ("shoulder", "elbow")[:len(length) - 1] + ("wrist",)
             notes.append(f"{b}: hand link {1000 * hand:.0f} mm ({wrist})")
+        else:
+            length = _pooled_lengths([polys[b][f] for f in np.flatnonzero(have[b])], n_links[b])
         if arm_split and kind == "arm" and len(length) >= 2:
             ratio = length[0] / max(length[1], _TINY)
             if not ARM_RATIO_RANGE[0] <= ratio <= ARM_RATIO_RANGE[1]:
@@ -1466,28 +1467,28 @@ def _cut(polyline, arc):
     return np.vstack([keep, _arc_point(polyline, arc)])
 
 
-def _hand_link(free, polys, have, length, arcs, wrist):
+def _hand_link(free, polys, have, n_links, arcs, wrist):
     """Arm chain with a hand link: (hand length, link lengths, per-frame corners with the end).
 
-    The arm proper (root to wrist) is cut into its links by :func:`corners`
-    on each frame's polyline cut at the wrist, the wrist sitting the hand's
-    median arc length before the end node.
+    The arm proper (root to wrist, `n_links` links) is each frame's polyline
+    cut at the wrist, the wrist sitting the hand's median arc length before
+    the end node; its link lengths come from :func:`_pooled_lengths` over
+    those cut polylines, its per-frame corners from :func:`corners`.
     """
     total = np.array([_arc_length(polys[f]) for f in np.flatnonzero(have)])
     found = np.asarray(arcs, dtype=np.float64)
     found = found[np.isfinite(found)]
     hand_arc = float(np.median(found)) if wrist == "area" and len(found) else \
         HAND_SHARE * float(np.median(total))
-    n_links = len(length)
     track = np.full((len(free), n_links + 2, 3), np.nan)
+    arms = []
     for f in np.flatnonzero(have):
         poly = polys[f]
-        arm = _cut(poly, max(_arc_length(poly) - hand_arc, _TINY))
-        track[f, :-1] = corners(arm, n_links) if len(arm) > 1 else arm[0]
+        arms.append(_cut(poly, max(_arc_length(poly) - hand_arc, _TINY)))
+        track[f, :-1] = corners(arms[-1], n_links) if len(arms[-1]) > 1 else arms[-1][0]
         track[f, -1] = poly[-1]
     track = _interp_invalid(track, have)
-    arm_lengths = _pooled_lengths([_cut(polys[f], max(_arc_length(polys[f]) - hand_arc, _TINY))
-                                   for f in np.flatnonzero(have)], n_links)
+    arm_lengths = _pooled_lengths(arms, n_links)
     hand = float(np.median(np.linalg.norm(track[have, -1] - track[have, -2], axis=1)))
     return hand, np.r_[arm_lengths, max(hand, _TINY)], track
 
