@@ -1,5 +1,11 @@
 # reebkin: kinematic structure of a moving person from multi-view video (see README.md).
-from snakemake.utils import min_version, validate
+from pathlib import Path
+
+from snakemake.common.configfile import load_configfile
+from snakemake.utils import min_version
+
+from reebkin.config import check_config, run_config
+from reebkin.errors import ReebkinError
 
 min_version("9.0")
 
@@ -7,7 +13,18 @@ min_version("9.0")
 configfile: "config/config.yaml"
 
 
-validate(config, "workflow/schemas/config.schema.yaml")
+# Snakemake merges each --configfile over config/config.yaml; a user's file that names datasets
+# replaces the default run's instead (README "Configuration"). The run config is then checked
+# (one line naming the bad key) and completed with every default before any job.
+try:
+    _run = run_config(load_configfile("config/config.yaml") if Path("config/config.yaml").exists() else {},
+                      [load_configfile(f) for f in workflow.overwrite_configfiles],
+                      dict(workflow.config_settings.config))
+    _run = check_config(_run)
+except ReebkinError as exc:
+    raise WorkflowError(str(exc)) from None
+config.clear()
+config.update(_run)
 
 
 report: "workflow/report/workflow.rst"

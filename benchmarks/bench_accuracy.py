@@ -38,71 +38,76 @@ from reebkin.stages.evaluate import evaluate_method, load_groundtruth, select_fr
 
 OUT = Path(__file__).parent / "out"
 
-#: name -> (deform, cluster, integrate) overrides; "paper" is every default.
+#: The paper's integration (Sec 2.5), and method 'chains' with every option of the default run off:
+#: the bases the variants below add their options to (the library's defaults are the default run).
+_PAPER = {"method": "paper"}
+_BARE_CHAINS = {"method": "chains", "chain_smooth": 0, "chain_wrist": "none", "chain_refine": False,
+                "chain_symmetric": False, "chain_arm_split": False, "chain_missing_arm": "model",
+                "chain_spine_joints": 1, "chain_head": "none", "chain_end_weight": 2.0}
+
+#: name -> (deform, cluster, integrate) overrides; "paper" is the paper's method as published,
+#: "default_run" every default (the shipped run).
 VARIANTS = {
-    "paper": ({}, {}, {}),
-    "rotation_centre": ({}, {"joints": "rotation_centre"}, {}),
-    "cut_midpoint": ({}, {"joints": "cut_midpoint"}, {}),
-    "distance": ({}, {"rigidity": "distance", "distance_tolerance": 0.01}, {}),
-    "rigid_trunk": ({}, {"trunk": "rigid"}, {}),
-    "chains3": ({}, {"branch_segments": 3}, {}),
-    "chains3_rc": ({}, {"trunk": "rigid", "branch_segments": 3, "joints": "rotation_centre"}, {}),
-    "human_trunk": ({}, {}, {"trunk": "human"}),
-    "snap": ({}, {}, {"snap": True, "constant_lengths": False}),
-    "level5": ({}, {}, {}, 5),
-    "mid_human": ({}, {"trunk": "rigid", "joints": "cut_midpoint"}, {"trunk": "human"}),
+    "paper": ({}, {}, _PAPER),
+    "rotation_centre": ({}, {"joints": "rotation_centre"}, _PAPER),
+    "cut_midpoint": ({}, {"joints": "cut_midpoint"}, _PAPER),
+    "distance": ({}, {"rigidity": "distance", "distance_tolerance": 0.01}, _PAPER),
+    "rigid_trunk": ({}, {"trunk": "rigid"}, _PAPER),
+    "chains3": ({}, {"branch_segments": 3}, _PAPER),
+    "chains3_rc": ({}, {"trunk": "rigid", "branch_segments": 3, "joints": "rotation_centre"}, _PAPER),
+    "human_trunk": ({}, {}, {**_PAPER, "trunk": "human"}),
+    "snap": ({}, {}, {**_PAPER, "snap": True, "constant_lengths": False}),
+    "level5": ({}, {}, _PAPER, 5),
+    "mid_human": ({}, {"trunk": "rigid", "joints": "cut_midpoint"}, {**_PAPER, "trunk": "human"}),
     "mid_human_snap_rigid": ({}, {"trunk": "rigid", "joints": "cut_midpoint"},
-                             {"trunk": "human", "snap": True}),
+                             {**_PAPER, "trunk": "human", "snap": True}),
     "recommended": ({}, {"trunk": "rigid", "joints": "cut_midpoint"},
-                    {"trunk": "human", "snap": True, "constant_lengths": False}),
+                    {**_PAPER, "trunk": "human", "snap": True, "constant_lengths": False}),
     # method 'chains': compact constant-length structure on each frame's own Reeb graph.
-    "chains_level4": ({}, {}, {"method": "chains", "chain_level": 4}),
-    "chains_ik": ({}, {}, {"method": "chains", "chain_placement": "ik"}),
-    "chains_raw": ({}, {}, {"method": "chains"}),
-    "chains_smooth5": ({}, {}, {"method": "chains", "chain_smooth": 5}),
-    "chains": ({}, {}, {"method": "chains", "chain_smooth": 7}),
-    "chains_smooth9": ({}, {}, {"method": "chains", "chain_smooth": 9}),
-    "chains_smooth5_l4": ({}, {}, {"method": "chains", "chain_smooth": 5, "chain_level": 4}),
+    "chains_level4": ({}, {}, {**_BARE_CHAINS, "chain_level": 4}),
+    "chains_ik": ({}, {}, {**_BARE_CHAINS, "chain_placement": "ik"}),
+    "chains_raw": ({}, {}, _BARE_CHAINS),
+    "chains_smooth5": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 5}),
+    "chains": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7}),
+    "chains_smooth9": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 9}),
+    "chains_smooth5_l4": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 5, "chain_level": 4}),
     # Two trunk frames (pelvis, thorax) and a hand link from the level-set areas or a share.
-    "chains_split": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "split"}),
-    "chains_wrist_area": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area"}),
-    "chains_wrist_frac": ({}, {}, {"method": "chains", "chain_smooth": 7,
+    "chains_split": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_trunk": "split"}),
+    "chains_wrist_area": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area"}),
+    "chains_wrist_frac": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7,
                                    "chain_wrist": "fraction"}),
-    "chains_split_area": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "split",
+    "chains_split_area": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_trunk": "split",
                                    "chain_wrist": "area"}),
-    "chains_split_frac": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "split",
+    "chains_split_frac": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_trunk": "split",
                                    "chain_wrist": "fraction"}),
-    "chains_thorax": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "thorax"}),
-    "chains_thorax_area": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_trunk": "thorax",
+    "chains_thorax": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_trunk": "thorax"}),
+    "chains_thorax_area": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_trunk": "thorax",
                                     "chain_wrist": "area"}),
     # The chains structure fitted per frame onto its polylines, then each option the default run
     # adds on top of that fit.
-    "chains_refine": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+    "chains_refine": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
                                "chain_refine": True}),
-    "refine_symmetric": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+    "refine_symmetric": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
                                   "chain_refine": True, "chain_symmetric": True}),
-    "refine_symmetric_split": ({}, {}, {"method": "chains", "chain_smooth": 7,
+    "refine_symmetric_split": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7,
                                         "chain_wrist": "area", "chain_refine": True,
                                         "chain_symmetric": True, "chain_arm_split": True}),
-    "missing_interpolate": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+    "missing_interpolate": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
                                      "chain_refine": True, "chain_symmetric": True,
                                      "chain_arm_split": True, "chain_missing_arm": "interpolate"}),
     # A jointed spine and a head joint on top (session 3's default run).
-    "spine_head": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+    "spine_head": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
                             "chain_refine": True, "chain_symmetric": True,
                             "chain_arm_split": True, "chain_missing_arm": "interpolate",
                             "chain_spine_joints": 3, "chain_head": "narrowing"}),
     # Hanging arms the graphs lose found on the surface.
-    "surface_arms": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+    "surface_arms": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
                               "chain_refine": True, "chain_symmetric": True,
                               "chain_arm_split": True, "chain_missing_arm": "surface",
                               "chain_spine_joints": 3, "chain_head": "narrowing"}),
-    # config/config.yaml's integrate section: a branch's end node weighs as one branch point.
-    "default_run": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
-                             "chain_refine": True, "chain_symmetric": True,
-                             "chain_arm_split": True, "chain_missing_arm": "surface",
-                             "chain_spine_joints": 3, "chain_head": "narrowing",
-                             "chain_end_weight": 1.0}),
+    # The shipped run (config/config.yaml): every default, a branch's end node weighing as one
+    # branch point.
+    "default_run": ({}, {}, {}),
 }
 
 

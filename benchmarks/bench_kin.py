@@ -98,7 +98,7 @@ def run_once(graphs, level):
 def _cluster_integrate(fits, frames):
     """Time the cluster and integrate stages on the fits (NaN when they fail on this input)."""
     from reebkin.kin.cluster import piecewise_structure
-    from reebkin.kin.integrate import integrate_structures
+    from reebkin.kin.integrate import IntegrateParams, integrate_structures
 
     out = {"cluster_s": float("nan"), "integrate_s": float("nan")}
     t0 = time.perf_counter()
@@ -110,7 +110,9 @@ def _cluster_integrate(fits, frames):
     out["cluster_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     try:
-        integrate_structures(structures, [(r.frames, r.positions, r.edges) for r in fits], frames)
+        # The paper's integration: it needs only the fits (method 'chains' also reads the graphs).
+        integrate_structures(structures, [(r.frames, r.positions, r.edges) for r in fits], frames,
+                             params=IntegrateParams(method="paper"))
     except Exception as exc:
         out["integrate_error"] = type(exc).__name__
         return out

@@ -1,6 +1,7 @@
 # The default run: the paper's CG experiment (Sec 3.2) on real motion capture, with the
-# chain-fitting integration (the paper's own integration is `integrate: {method: paper}`, the
-# library default; config/paper.yaml runs it). Every key is explained in config/README.md.
+# recommended options (the library's defaults: the chain-fitting integration, `integrate.method:
+# chains`); config/paper.yaml runs the paper's own integration. Every key not given here takes
+# its default; config/README.md explains every key.
 seed: 0
 
 datasets:
@@ -9,22 +10,3 @@ datasets:
     clip: walk
     loops: 2
     fps: 30
-
-integrate:
-  method: chains
-  chain_level: 5
-  chain_smooth: 7
-  chain_placement: compass
-  chain_wrist: area
-  chain_trunk: rigid
-  chain_refine: true
-  chain_symmetric: true
-  chain_arm_split: true
-  chain_missing_arm: surface
-  chain_spine_joints: 3
-  chain_head: narrowing
-  chain_end_weight: 1.0
-
-# The per-frame kimimaro peer reduced to the same joint budget as the acquired structure (23).
-peer:
-  budget: 23

@@ -7,13 +7,18 @@ lists the sections, generates ``workflow/schemas/config.schema.yaml`` and
 its dataclass.
 """
 
+import copy
 import dataclasses
 import importlib
+import re
+from collections.abc import Mapping
 
+from .errors import ReebkinError
 from .params import dataclass_schema, field_schema, from_mapping, param
 
-__all__ = ["SECTIONS", "DatasetSource", "ExecutionParams", "section_class", "section_params",
-           "config_schema", "config_readme"]
+__all__ = ["SECTIONS", "DATASET_NAME", "DatasetSource", "ExecutionParams", "section_class",
+           "section_params", "run_config", "check_config", "check_dataset", "config_schema",
+           "config_readme"]
 
 # section -> "module:Class", imported on demand so the CLI stays cheap.
 SECTIONS = {
@@ -38,6 +43,11 @@ SECTIONS = {
 }
 
 _KINDS = ("deepmimic", "bvh", "studio")
+#: A dataset name: what the workflow's {dataset} wildcard matches, less '@', which joins the
+#: parts of a sweep point's name ('<dataset>@<sweep>@<point>').
+DATASET_NAME = r"[A-Za-z0-9_.+~=-]+"
+_SWEEP_NAME = r"[A-Za-z0-9_-]+"
+_TOP_KEYS = ("seed", "datasets", "sweeps", *SECTIONS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,6 +97,156 @@ def section_params(config, name):
     return from_mapping(section_class(name), config.get(name), where=f"config key '{name}'")
 
 
+def run_config(shipped, user_files=(), overrides=None):
+    """The config of a run: the shipped run, then the user's config files, then ``--config``.
+
+    Parameters
+    ----------
+    shipped : dict or None
+        ``config/config.yaml``, the default run.
+    user_files : sequence of dict
+        The ``--configfile`` files, in order.
+    overrides : dict, optional
+        The ``--config key=value`` settings.
+
+    Returns
+    -------
+    dict
+        Mappings merged key by key (a later value replaces an earlier one; nested mappings
+        merge), except ``datasets``: when a user's file names any, they replace the shipped
+        run's (which Snakemake alone would merge them with, running the default walk too).
+        ``--config datasets=...`` still merges into whichever datasets the run has.
+
+    Examples
+    --------
+    >>> shipped = {"datasets": {"walk": {"clip": "walk"}}, "hull": {"voxel_mm": 17.0}}
+    >>> run_config(shipped, [{"datasets": {"mine": {"kind": "studio", "path": "s"}}}])
+    {'datasets': {'mine': {'kind': 'studio', 'path': 's'}}, 'hull': {'voxel_mm': 17.0}}
+    >>> run_config(shipped, [{"hull": {"method": "exact"}}])["datasets"]
+    {'walk': {'clip': 'walk'}}
+    """
+    config = copy.deepcopy(dict(shipped or {}))
+    user = {}
+    for mapping in user_files:
+        _merge(user, mapping or {})
+    if "datasets" in user:
+        config["datasets"] = {}
+    _merge(config, user)
+    _merge(config, overrides or {})
+    return config
+
+
+def _merge(into, mapping):
+    """Snakemake's rule for config files: nested mappings merge, anything else replaces."""
+    for key, value in mapping.items():
+        if isinstance(value, Mapping) and isinstance(into.get(key), Mapping):
+            into[key] = dict(into[key])
+            _merge(into[key], value)
+        else:
+            into[key] = copy.deepcopy(value)
+
+
+def check_config(config):
+    """The run config checked and completed with every section's defaults.
+
+    The one validator of a run: the workflow calls it before any job, and each stage checks its
+    own section with the same :func:`reebkin.params.from_mapping`.
+
+    Parameters
+    ----------
+    config : dict
+        A run config (the output of :func:`run_config`).
+
+    Returns
+    -------
+    dict
+        ``seed``, ``datasets`` (as given), ``sweeps`` and every section with all its keys.
+
+    Raises
+    ------
+    ReebkinError
+        One line naming the key (``config key 'hull.voxel_mm': ...``) and what is allowed.
+
+    Examples
+    --------
+    >>> check_config({"datasets": {"walk": {}}})["integrate"]["method"]
+    'chains'
+    >>> check_config({"datasets": {"my walk": {}}})
+    Traceback (most recent call last):
+    ...
+    reebkin.errors.ReebkinError: config key 'datasets.my walk': a dataset name may hold only letters, digits and _ . + ~ = - (no '/', space or '@'); rename it, e.g. 'my_walk'
+    """
+    if not isinstance(config, Mapping):
+        raise ReebkinError(f"config: {config!r} is not a mapping of keys; see config/README.md")
+    unknown = sorted((k for k in config if k not in _TOP_KEYS), key=str)
+    if unknown:
+        raise ReebkinError(f"config key '{unknown[0]}': unknown key; allowed: {', '.join(_TOP_KEYS)}")
+    seed = config.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ReebkinError(f"config key 'seed': {seed!r} must be an integer >= 0")
+    datasets = config.get("datasets")
+    if not isinstance(datasets, Mapping) or not datasets:
+        raise ReebkinError("config key 'datasets': needs at least one dataset, e.g. "
+                           "'datasets: {walk: {kind: deepmimic, clip: walk}}'")
+    checked = {"seed": seed,
+               "datasets": {name: check_dataset(name, source) for name, source in datasets.items()},
+               "sweeps": _check_sweeps(config.get("sweeps"))}
+    for name in SECTIONS:
+        section = config.get(name)
+        if section is not None and not isinstance(section, Mapping):
+            raise ReebkinError(f"config key '{name}': {section!r} must be a mapping of its keys "
+                               f"({name}: {{key: value}}); see config/README.md")
+        params = section_params(config, name)
+        checked[name] = {f.name: _plain(getattr(params, f.name)) for f in dataclasses.fields(params)}
+    return checked
+
+
+def check_dataset(name, source):
+    """One entry of ``datasets:`` checked (its name, keys, values and needed path); returned as given.
+
+    Examples
+    --------
+    >>> check_dataset("cmu", {"kind": "bvh"})
+    Traceback (most recent call last):
+    ...
+    reebkin.errors.ReebkinError: config key 'datasets.cmu.path': kind 'bvh' needs the path of its BVH file
+    """
+    where = f"config key 'datasets.{name}'"
+    if not isinstance(name, str) or not re.fullmatch(DATASET_NAME, name):
+        fix = re.sub(r"[^A-Za-z0-9_.+~=-]+", "_", str(name)).strip("_") or "data"
+        raise ReebkinError(f"{where}: a dataset name may hold only letters, digits and _ . + ~ = - "
+                           f"(no '/', space or '@'); rename it, e.g. '{fix}'")
+    if source is None:
+        source = {}
+    if not isinstance(source, Mapping):
+        raise ReebkinError(f"{where}: {source!r} must be a mapping like "
+                           "{kind: deepmimic, clip: walk} or {kind: studio, path: DIR}")
+    params = from_mapping(DatasetSource, source, where=where)
+    needs = {"bvh": "the path of its BVH file", "studio": "the path of the studio directory"}
+    if params.kind in needs and not params.path:
+        raise ReebkinError(f"config key 'datasets.{name}.path': kind '{params.kind}' needs "
+                           f"{needs[params.kind]}")
+    return dict(source)
+
+
+def _check_sweeps(sweeps):
+    if sweeps is None:
+        return []
+    if not isinstance(sweeps, (list, tuple)):
+        raise ReebkinError(f"config key 'sweeps': {sweeps!r} must be a list of sweep names, "
+                           "e.g. [cameras, voxel] (tables config/sweeps/<name>.tsv)")
+    for item in sweeps:
+        if not isinstance(item, str) or not re.fullmatch(_SWEEP_NAME, item):
+            raise ReebkinError(f"config key 'sweeps': {item!r} is not a sweep name (letters, "
+                               "digits, _ and -: a table config/sweeps/<name>.tsv)")
+    return list(sweeps)
+
+
+def _plain(value):
+    """A parameter value as YAML/JSON has it (tuples as lists)."""
+    return list(value) if isinstance(value, tuple) else value
+
+
 def config_schema():
     """The JSON schema (as a dict) of the whole config file."""
     source = dataclass_schema(DatasetSource)
@@ -95,13 +255,17 @@ def config_schema():
         "seed": {"type": "integer", "minimum": 0, "default": 0,
                  "description": "Seed of every random choice (textures, base sampling, ...)."},
         "datasets": {"type": "object", "minProperties": 1, "additionalProperties": source,
-                     "description": "Datasets to process: name -> source.",
+                     "propertyNames": {"pattern": f"^{DATASET_NAME}$"},
+                     "description": "Datasets to process: name -> source. Names may hold letters, digits "
+                                    "and _ . + ~ = - ('@' joins a sweep point's name). A "
+                                    "--configfile that names datasets replaces the default "
+                                    "run's.",
                      "default": {"walk": {"kind": "deepmimic", "clip": "walk", "loops": 2}}},
-        "sweeps": {"type": "array", "items": {"type": "string", "pattern": "^[A-Za-z0-9_-]+$"},
+        "sweeps": {"type": "array", "items": {"type": "string", "pattern": f"^{_SWEEP_NAME}$"},
                    "default": [],
                    "description": "Parameter sweeps to run: names of tables config/sweeps/<name>.tsv "
                                   "whose columns are dotted keys (hull.voxel_mm) and rows the values; "
-                                  "each row is run on the first dataset."},
+                                  "each row is run on the first dataset of the run."},
     }
     for name in SECTIONS:
         properties[name] = dataclass_schema(section_class(name))
@@ -115,10 +279,17 @@ def config_readme():
     """Markdown text of config/README.md, one table row per key."""
     schema = config_schema()
     lines = ["# Configuration", "",
-             "`config/config.yaml` is the default run; `snakemake --configfile my.yaml` replaces it.",
+             "`config/config.yaml` is the default run. `snakemake --configfile my.yaml` runs the",
+             "datasets of `my.yaml` instead of the default run's (when it names any), and every key",
+             "`my.yaml` leaves out takes the default run's value; `--config key=value` overrides",
+             "single keys last. The default run's options are the library's defaults below (the",
+             "reebkin CLI and the library use them too); `config/paper.yaml` runs the paper's own",
+             "integration (`integrate.method: paper`). `sweeps:` lists sweep tables, each run on",
+             "the first dataset of the run; `config/sweeps_quick.yaml` runs all four.", "",
              "Every key, its type, range and default (generated from the parameter classes by",
-             "`reebkin config doc`; a test checks that this file matches them). Unknown keys are",
-             "rejected before any job runs.", ""]
+             "`reebkin config doc`; a test checks that this file matches them). Unknown keys, bad",
+             "values and dataset names the workflow cannot use are rejected before any job runs,",
+             "with one line naming the key (`config key 'hull.voxel_mm': ...`).", ""]
     for name, sub in schema["properties"].items():
         lines += [f"## `{name}`", "", sub["description"], ""]
         if name == "datasets":

@@ -13,7 +13,7 @@ import typing
 
 from .errors import ReebkinError
 
-__all__ = ["param", "from_mapping", "field_schema", "dataclass_schema"]
+__all__ = ["param", "from_mapping", "key_where", "field_schema", "dataclass_schema"]
 
 
 def param(default, description, *, minimum=None, maximum=None, exclusive_minimum=None,
@@ -101,7 +101,7 @@ def dataclass_schema(cls):
 
 
 def from_mapping(cls, mapping, *, where):
-    """Build `cls` from a mapping, rejecting unknown keys with a one-line error.
+    """Build `cls` from a mapping, rejecting unknown keys and bad values with a one-line error.
 
     Parameters
     ----------
@@ -109,7 +109,8 @@ def from_mapping(cls, mapping, *, where):
     mapping : dict or None
         Config values; missing keys take the dataclass defaults.
     where : str
-        What to name in an error, e.g. ``"config key 'hull'"``.
+        What to name in an error, e.g. ``"config key 'hull'"``; a key is named inside its
+        quotes (``config key 'hull.voxel_mm'``).
 
     Examples
     --------
@@ -119,20 +120,76 @@ def from_mapping(cls, mapping, *, where):
     ...     k: tuple[int, ...] = param((1, 2), "Some.")
     >>> from_mapping(P, {"k": [3]}, where="x").k
     (3,)
+    >>> from_mapping(P, {"k": "3"}, where="config key 'p'")
+    Traceback (most recent call last):
+    ...
+    reebkin.errors.ReebkinError: config key 'p.k': '3' must be a list of integers
     """
-    # Choices and bounds are checked here too, not only by the workflow's schema.
+    # Types, choices and bounds are checked here, for the workflow (reebkin.config.check_config)
+    # and for a stage called on its own alike.
     mapping = dict(mapping or {})
     names = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(mapping) - set(names))
+    unknown = sorted(set(mapping) - set(names), key=str)
     if unknown:
-        raise ReebkinError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(names)}")
+        raise ReebkinError(f"{key_where(where, unknown[0])}: unknown key; allowed: "
+                           f"{', '.join(sorted(names))}")
     values = {}
     for key, value in mapping.items():
         if isinstance(value, list):
             value = tuple(value)
-        _check_range(names[key], value, where)
+        _check_type(names[key], value, key_where(where, key))
+        _check_range(names[key], value, key_where(where, key))
         values[key] = value
     return cls(**values)
+
+
+def key_where(where, key):
+    """`where` naming one of its keys: ``config key 'hull'`` -> ``config key 'hull.voxel_mm'``.
+
+    Examples
+    --------
+    >>> key_where("config key 'hull'", "voxel_mm")
+    "config key 'hull.voxel_mm'"
+    >>> key_where("--params", "voxel_mm")
+    "--params key 'voxel_mm'"
+    """
+    if where.endswith("'"):
+        return f"{where[:-1]}.{key}'"
+    return f"{where} key '{key}'"
+
+
+_TYPE_WORDS = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+_ITEM_WORDS = {bool: "booleans", int: "integers", float: "numbers", str: "strings"}
+
+
+def _is_instance(value, tp):
+    if tp is bool:
+        return isinstance(value, bool)
+    if tp is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if tp is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    return isinstance(value, tp)
+
+
+def _check_type(field, value, where):
+    """The field's annotation, enforced: a wrong type fails here, not deep in a stage."""
+    tp = field.type
+    if _is_optional(tp):
+        if value is None:
+            return
+        tp = next(a for a in typing.get_args(tp) if a is not type(None))
+    if typing.get_origin(tp) is tuple:
+        item = typing.get_args(tp)[0]
+        if not isinstance(value, tuple) or not all(_is_instance(v, item) for v in value):
+            raise ReebkinError(f"{where}: {_shown(value)} must be a list of {_ITEM_WORDS[item]}")
+    elif not _is_instance(value, tp):
+        null = " or null" if _is_optional(field.type) else ""
+        raise ReebkinError(f"{where}: {_shown(value)} must be {_TYPE_WORDS[tp]}{null}")
+
+
+def _shown(value):
+    return repr(list(value) if isinstance(value, tuple) else value)
 
 
 def _check_range(field, value, where):
@@ -152,4 +209,4 @@ def _check_range(field, value, where):
             elif meta.get("exclusiveMinimum") is not None and item <= meta["exclusiveMinimum"]:
                 bad = f"must be > {meta['exclusiveMinimum']}"
         if bad:
-            raise ReebkinError(f"{where}: '{field.name}' = {item!r} {bad}")
+            raise ReebkinError(f"{where}: {item!r} {bad}")

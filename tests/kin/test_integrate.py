@@ -24,6 +24,12 @@ from test_cluster import walker  # noqa: E402
 CARRY_TOL = 5e-3
 EXACT = 1e-9
 BVH_TOL = 1e-3
+# The paper's integration (Sec 2.5), and method 'chains' with every option of the default run off.
+PAPER = IntegrateParams(method="paper")
+BARE_CHAINS = IntegrateParams(method="chains", chain_smooth=0, chain_wrist="none",
+                              chain_refine=False, chain_symmetric=False, chain_arm_split=False,
+                              chain_missing_arm="model", chain_spine_joints=1, chain_head="none",
+                              chain_end_weight=2.0)
 
 
 def _split(frames, positions, edges, spans, *, params=None, permute=()):
@@ -48,7 +54,7 @@ def test_two_overlapping_intervals_give_one_consistent_structure(joints):
                               params=ClusterParams(joints=joints), permute=(1,))
     assert set(structures[0].joint_names) == set(structures[1].joint_names)
     k = integrate_structures(structures, fits, frames,
-                             params=IntegrateParams(constant_lengths=False))
+                             params=dataclasses.replace(PAPER, constant_lengths=False))
     assert set(k.names) == set(structures[0].joint_names)
     assert k.positions.shape == (30, len(k.names), 3)
     for s, (f, _, _) in zip(structures, fits):
@@ -66,7 +72,7 @@ def test_constant_lengths_make_links_rigid_and_bvh_exact():
     frames, positions, edges, _ = walker(n_frames=30)
     fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)],
                               params=ClusterParams(joints="rotation_centre"))
-    k = integrate_structures(structures, fits, frames)
+    k = integrate_structures(structures, fits, frames, params=PAPER)
     lengths = k.link_lengths()[:, 1:]
     assert np.max(lengths.std(axis=0)) < EXACT
     assert fk_deviation(k) < EXACT
@@ -78,7 +84,7 @@ def test_bvh_round_trip_within_a_millimetre(tmp_path):
 
     frames, positions, edges, _ = walker(n_frames=24)
     fits, structures = _split(frames, positions, edges, [(0, 14), (10, 24)])
-    k = integrate_structures(structures, fits, frames)
+    k = integrate_structures(structures, fits, frames, params=PAPER)
     fk_dev, trip = export_bvh(tmp_path / "s.bvh", k, fps=30.0, order="ZXY", unit_scale=0.01)
     assert fk_dev < BVH_TOL and trip < BVH_TOL
     back = read_bvh(tmp_path / "s.bvh", unit_scale=0.01)
@@ -148,7 +154,7 @@ def test_choose_branches_prefers_detail_then_steadier_links():
 def test_frames_outside_intervals_are_interpolated_and_reported():
     frames, positions, edges, _ = walker(n_frames=30)
     fits, structures = _split(frames, positions, edges, [(0, 12), (15, 30)])
-    k = integrate_structures(structures, fits, frames)
+    k = integrate_structures(structures, fits, frames, params=PAPER)
     assert np.all(np.isfinite(k.positions))
     assert any("interpolated" in n for n in k.notes)
 
@@ -161,7 +167,7 @@ def test_bad_inputs_raise_one_line(case):
             "frames": (structures, fits[::-1][:1] + fits[1:], frames),
             "order": (structures[::-1], fits[::-1], frames)}[case]
     with pytest.raises(ReebkinError) as info:
-        integrate_structures(*args)
+        integrate_structures(*args, params=PAPER)
     assert "\n" not in str(info.value)
 
 
@@ -170,8 +176,8 @@ def test_deterministic_and_inputs_unchanged():
     fits, structures = _split(frames, positions, edges, [(0, 12), (8, 20)])
     before = [f[1].copy() for f in fits]
     joints_before = [s.joint_positions.copy() for s in structures]
-    a = integrate_structures(structures, fits, frames)
-    b = integrate_structures(structures, fits, frames)
+    a = integrate_structures(structures, fits, frames, params=PAPER)
+    b = integrate_structures(structures, fits, frames, params=PAPER)
     np.testing.assert_array_equal(a.positions, b.positions)
     assert a.names == b.names
     for f, p in zip(fits, before):
@@ -197,7 +203,7 @@ def test_cluster_and_integrate_stages_end_to_end(tmp_path):
     out = {"structure": tmp_path / "ks.json", "joints": tmp_path / "j.parquet",
            "bvh": tmp_path / "s.bvh"}
     assert main(["integrate", "--kin", *kins, "--fits", *fit_paths, "--frames", "0-23", "--fps", "30",
-                 "--structure", str(out["structure"]), "--joints", str(out["joints"]),
+                 "--params", '{"method": "paper"}', "--structure", str(out["structure"]), "--joints", str(out["joints"]),
                  "--bvh", str(out["bvh"])]) == 0
     doc = json.loads(out["structure"].read_text())
     names = [j["name"] for j in doc["joints"]]
@@ -287,10 +293,10 @@ def test_integrate_snap_and_human_trunk_on_the_walker():
     frames, positions, edges, _ = walker(n_frames=30)
     fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
     with pytest.raises(ReebkinError, match="--graphs"):
-        integrate_structures(structures, fits, frames, params=IntegrateParams(snap=True))
+        integrate_structures(structures, fits, frames, params=IntegrateParams(method="paper", snap=True))
     graphs = [(positions[f], edges) for f in range(len(frames))]
-    k = integrate_structures(structures, fits, frames, graphs=graphs, params=IntegrateParams(
-        snap=True, constant_lengths=False, trunk="human"))
+    k = integrate_structures(structures, fits, frames, graphs=graphs, params=dataclasses.replace(
+        PAPER, snap=True, constant_lengths=False, trunk="human"))
     assert k.names[:3] == ("pelvis", "spine", "thorax")
     # Every joint lies on its frame's graph.
     for f in range(len(frames)):
@@ -298,7 +304,7 @@ def test_integrate_snap_and_human_trunk_on_the_walker():
         np.testing.assert_allclose(snap_to_graph(k.positions[f], positions[f], edges),
                                    k.positions[f], atol=1e-9)
     with pytest.raises(ValueError, match="trunk"):
-        integrate_structures(structures, fits, frames, params=IntegrateParams(trunk="pelvis"))
+        integrate_structures(structures, fits, frames, params=IntegrateParams(method="paper", trunk="pelvis"))
 
 
 def test_integrate_chains_method_on_the_walker():
@@ -310,7 +316,7 @@ def test_integrate_chains_method_on_the_walker():
         integrate_structures(structures, fits, frames, params=IntegrateParams(method="spline"))
     graphs = [(positions[f], edges) for f in range(len(frames))]
     k = integrate_structures(structures, fits, frames, graphs=graphs,
-                             params=IntegrateParams(method="chains", chain_smooth=5))
+                             params=dataclasses.replace(BARE_CHAINS, chain_smooth=5))
     assert len(k.names) <= 24 and k.names[0] == "pelvis"
     lengths = k.link_lengths()[:, 1:]
     np.testing.assert_allclose(lengths, np.broadcast_to(lengths[0], lengths.shape), atol=1e-9)
@@ -338,7 +344,8 @@ def test_integrate_chains_split_trunk_and_hand_link(trunk, wrist):
     fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
     # Area shares present (flat: 'area' finds no narrowing and falls back to the share).
     graphs = [(positions[f], edges, np.full(len(positions[f]), 0.01)) for f in range(len(frames))]
-    params = IntegrateParams(method="chains", chain_smooth=5, chain_trunk=trunk, chain_wrist=wrist)
+    params = dataclasses.replace(BARE_CHAINS, chain_smooth=5, chain_trunk=trunk,
+                                 chain_wrist=wrist)
     k = integrate_structures(structures, fits, frames, graphs=graphs, params=params)
     assert len(k.names) <= 24 and "left_wrist" in k.names and "right_wrist" in k.names
     assert k.names[k.names.index("left_wrist") + 1] == "left_arm_end"
@@ -347,7 +354,7 @@ def test_integrate_chains_split_trunk_and_hand_link(trunk, wrist):
     assert fk_deviation(k) < 1e-6
     with pytest.raises(ValueError, match="trunk"):
         integrate_structures(structures, fits, frames, graphs=graphs,
-                             params=IntegrateParams(method="chains", chain_trunk="bent"))
+                             params=dataclasses.replace(BARE_CHAINS, chain_trunk="bent"))
 
 
 def test_trunk_leaves_are_pruned_and_indices_remapped():
@@ -378,8 +385,8 @@ def test_integrate_chains_surface_arms_need_meshes_and_refine():
     frames, positions, edges, _ = walker(n_frames=30)
     fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
     graphs = [(positions[f], edges) for f in range(len(frames))]
-    surface = IntegrateParams(method="chains", chain_smooth=5, chain_refine=True,
-                              chain_missing_arm="surface")
+    surface = dataclasses.replace(BARE_CHAINS, chain_smooth=5, chain_refine=True,
+                                  chain_missing_arm="surface")
     with pytest.raises(ReebkinError, match="--meshes"):
         integrate_structures(structures, fits, frames, graphs=graphs, params=surface)
     surfaces = [positions[f] for f in range(len(frames))]
@@ -398,7 +405,7 @@ def test_integrate_chains_end_weight_reaches_the_fit():
     frames, positions, edges, _ = walker(n_frames=30)
     fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
     graphs = [(positions[f], edges) for f in range(len(frames))]
-    base = IntegrateParams(method="chains", chain_smooth=5, chain_refine=True)
+    base = dataclasses.replace(BARE_CHAINS, chain_smooth=5, chain_refine=True)
     light, heavy = (integrate_structures(structures, fits, frames, graphs=graphs,
                                          params=dataclasses.replace(base, chain_end_weight=w))
                     for w in (0.0, 4.0))

@@ -108,7 +108,7 @@ def get_dataset_info(dataset):
 def get_chunks(dataset):
     """Chunk names 'first-last' (6-digit frames) of frames_per_job frames each."""
     frames = get_dataset_info(dataset)["frames"]
-    # The schema fills every default before the rules run (validate in the Snakefile).
+    # check_config in the Snakefile fills every default before the rules run.
     n = get_section(dataset, "execution")["frames_per_job"]
     return [f"{frames[i]:06d}-{frames[min(i + n, len(frames)) - 1]:06d}"
             for i in range(0, len(frames), n)]

@@ -60,7 +60,10 @@ properties:
           minimum: 0
           description: 'At most this many frames (0: all).'
           default: 0
-    description: 'Datasets to process: name -> source.'
+    propertyNames:
+      pattern: ^[A-Za-z0-9_.+~=-]+$
+    description: 'Datasets to process: name -> source. Names may hold letters, digits and _ . + ~ = -
+      (''@'' joins a sweep point''s name). A --configfile that names datasets replaces the default run''s.'
     default:
       walk:
         kind: deepmimic
@@ -73,7 +76,7 @@ properties:
       pattern: ^[A-Za-z0-9_-]+$
     default: []
     description: 'Parameter sweeps to run: names of tables config/sweeps/<name>.tsv whose columns are
-      dotted keys (hull.voxel_mm) and rows the values; each row is run on the first dataset.'
+      dotted keys (hull.voxel_mm) and rows the values; each row is run on the first dataset of the run.'
   synth:
     type: object
     description: 'Synthetic dataset: CG body, virtual camera ring, rendering and video encoding.'
@@ -667,7 +670,7 @@ properties:
           head end, shoulder/elbow/wrist/hand end, hip/knee/ankle/foot end) with constant link lengths,
           fitted to each frame''s own Reeb graph at chain_level (needs --graphs); trunk, snap and constant_lengths
           are then unused.'
-        default: paper
+        default: chains
       chain_level:
         type: integer
         minimum: 0
@@ -679,7 +682,7 @@ properties:
         minimum: 0
         description: 'Savitzky-Golay window (frames, odd) over the trunk frames, chain corners and end-points
           before the constant-length fit (method ''chains''); 0 or 1: none.'
-        default: 0
+        default: 7
       chain_placement:
         type: string
         enum:
@@ -710,23 +713,23 @@ properties:
         description: 'Hand link of method ''chains'': ''none'' the arm ends at the hand''s end node; ''area''
           a wrist where the level-set areas narrow before the hand widens (median over the frames); ''fraction''
           a wrist at an anthropometric share of the arm before its end.'
-        default: none
+        default: area
       chain_refine:
         type: boolean
         description: 'Method ''chains'': move each frame''s joints together onto its branch polylines
           by least squares (links keep their lengths, pelvis and thorax their shapes), so a trunk bending
           or twisting carries the hips and shoulders with it.'
-        default: false
+        default: true
       chain_symmetric:
         type: boolean
         description: 'Method ''chains'': a body symmetric left to right (hips and shoulders mirrored in
           the trunk frame, left and right limbs sharing their link lengths).'
-        default: false
+        default: true
       chain_arm_split:
         type: boolean
         description: 'Method ''chains'': an arm whose upper arm / forearm ratio is outside the human range
           0.8-1.6 (its bend seldom seen) is split at the anthropometric ratio 1.27 (Winter 2009).'
-        default: false
+        default: true
       chain_missing_arm:
         type: string
         enum:
@@ -738,7 +741,7 @@ properties:
           show it (''interpolate''); ''surface'' (needs chain_refine): interpolated, then, where it hangs
           in the nearest frames that show it, fitted to its centre line traced down the side of the frame''s
           surface mesh.'
-        default: model
+        default: surface
       chain_spine_joints:
         type: integer
         minimum: 1
@@ -747,7 +750,7 @@ properties:
           trunk path''s middle); 2 also a spine joint a quarter up the path; 3 also an upper chest three
           quarters up (the shoulders hang from the last; with chain_refine the spine bends between the
           pelvis and the thorax).'
-        default: 1
+        default: 3
       chain_head:
         type: string
         enum:
@@ -756,14 +759,14 @@ properties:
         description: 'Method ''chains'': ''none'' the head is one link from the neck to the head end;
           ''narrowing'' a head joint splits it where the level-set areas of the head branch narrow (the
           neck).'
-        default: none
+        default: narrowing
       chain_end_weight:
         type: number
         minimum: 0.0
         description: 'Method ''chains'' with chain_refine: weight of a branch''s end node in the per-frame
           fit, against one of its branch points (the square root of its residual''s weight; reebkin.kin.refine.RefineWeights.ends):
           1 weighs it as one branch point, more pulls the limb''s end joint to it.'
-        default: 2.0
+        default: 1.0
       bvh_order:
         type: string
         enum:
@@ -860,8 +863,9 @@ properties:
       budget:
         type: integer
         minimum: 1
-        description: Joints kept by the 'kimimaro_budget' variant (the proposed structure's count).
-        default: 24
+        description: 'Joints kept by the ''kimimaro_budget'' variant (the proposed structure''s count:
+          23 for the default run).'
+        default: 23
       scale:
         type: number
         exclusiveMinimum: 0.0

@@ -64,7 +64,7 @@ class IntegrateParams:
                        "frame's own Reeb graph (its edges at the fitted level), keeping the "
                        "links inside the body; needs the graphs (reebkin integrate --graphs). "
                        "Applied before constant_lengths.")
-    method: str = param("paper", "'paper': the most detailed piecewise structure per branch, "
+    method: str = param("chains", "'paper': the most detailed piecewise structure per branch, "
                         "carried over all frames (Sec 2.5); 'chains': a compact structure "
                         "(pelvis, chest (and spine joints), neck, (head,) head end, "
                         "shoulder/elbow/wrist/hand end, "
@@ -74,7 +74,7 @@ class IntegrateParams:
     chain_level: int = param(5, "Reeb graph level whose nodes give each frame's branch "
                              "polylines (method 'chains'); the finest level stored is used when "
                              "it is deeper.", minimum=0)
-    chain_smooth: int = param(0, "Savitzky-Golay window (frames, odd) over the trunk frames, "
+    chain_smooth: int = param(7, "Savitzky-Golay window (frames, odd) over the trunk frames, "
                               "chain corners and end-points before the constant-length fit "
                               "(method 'chains'); 0 or 1: none.", minimum=0)
     chain_placement: str = param("compass", "Per-frame joints of a chain (method 'chains'): "
@@ -89,22 +89,22 @@ class IntegrateParams:
                              "neck, joined at the chest (a body bending forward); 'thorax' the "
                              "rigid frame for the hips, the thorax frame above.",
                              choices=("rigid", "split", "thorax"))
-    chain_wrist: str = param("none", "Hand link of method 'chains': 'none' the arm ends at the "
+    chain_wrist: str = param("area", "Hand link of method 'chains': 'none' the arm ends at the "
                              "hand's end node; 'area' a wrist where the level-set areas narrow "
                              "before the hand widens (median over the frames); 'fraction' a "
                              "wrist at an anthropometric share of the arm before its end.",
                              choices=("none", "area", "fraction"))
-    chain_refine: bool = param(False, "Method 'chains': move each frame's joints together onto "
+    chain_refine: bool = param(True, "Method 'chains': move each frame's joints together onto "
                                "its branch polylines by least squares (links keep their lengths, "
                                "pelvis and thorax their shapes), so a trunk bending or twisting "
                                "carries the hips and shoulders with it.")
-    chain_symmetric: bool = param(False, "Method 'chains': a body symmetric left to right (hips "
+    chain_symmetric: bool = param(True, "Method 'chains': a body symmetric left to right (hips "
                                   "and shoulders mirrored in the trunk frame, left and right "
                                   "limbs sharing their link lengths).")
-    chain_arm_split: bool = param(False, "Method 'chains': an arm whose upper arm / forearm ratio "
+    chain_arm_split: bool = param(True, "Method 'chains': an arm whose upper arm / forearm ratio "
                                   "is outside the human range 0.8-1.6 (its bend seldom seen) is "
                                   "split at the anthropometric ratio 1.27 (Winter 2009).")
-    chain_missing_arm: str = param("model", "Method 'chains': an arm a frame's own Reeb graph does "
+    chain_missing_arm: str = param("surface", "Method 'chains': an arm a frame's own Reeb graph does "
                                    "not show (touching the torso) is read off the deformed model "
                                    "('model') or interpolated in time from the frames that show "
                                    "it ('interpolate'); 'surface' (needs chain_refine): "
@@ -112,18 +112,18 @@ class IntegrateParams:
                                    "that show it, fitted to its centre line traced down the "
                                    "side of the frame's surface mesh.",
                                    choices=("model", "interpolate", "surface"))
-    chain_spine_joints: int = param(1, "Method 'chains': trunk joints between the pelvis and the "
+    chain_spine_joints: int = param(3, "Method 'chains': trunk joints between the pelvis and the "
                                     "neck: 1 the chest (the trunk path's middle); 2 also a "
                                     "spine joint a quarter up the path; 3 also an upper chest "
                                     "three quarters up (the "
                                     "shoulders hang from the last; with chain_refine the spine "
                                     "bends between the pelvis and the thorax).", minimum=1,
                                     maximum=3)
-    chain_head: str = param("none", "Method 'chains': 'none' the head is one link from the neck "
+    chain_head: str = param("narrowing", "Method 'chains': 'none' the head is one link from the neck "
                             "to the head end; 'narrowing' a head joint splits it where the "
                             "level-set areas of the head branch narrow (the neck).",
                             choices=("none", "narrowing"))
-    chain_end_weight: float = param(2.0, "Method 'chains' with chain_refine: weight of a branch's "
+    chain_end_weight: float = param(1.0, "Method 'chains' with chain_refine: weight of a branch's "
                                     "end node in the per-frame fit, against one of its branch "
                                     "points (the square root of its residual's weight; "
                                     "reebkin.kin.refine.RefineWeights.ends): 1 weighs it as one "

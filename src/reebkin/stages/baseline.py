@@ -11,7 +11,6 @@ skeletonising the hulls again.
 """
 
 import logging
-import time
 from pathlib import Path
 
 import numpy as np
@@ -93,16 +92,15 @@ def _run_cylinder(args):
         height = float(np.median(heights))
     fitter = CylinderFitter(params, height_m=height)
     names = list(fitter.model.names)
-    positions, times = [], []
+    positions = []
+    progress = FrameProgress("cylinder", len(args.frames), logger=log)
     for frame, hull in zip(args.frames, hulls):
-        start = time.perf_counter()
         p = fitter.fit(hull.occupancy, hull.origin, hull.voxel_size)
-        times.append(time.perf_counter() - start)
         if not np.isfinite(p).all():
             log.warning("%s: frame %d hull is empty; its joints are NaN", args.hulls, frame)
         positions.append(p)
-    log.info("cylinder: %d frames, height %.3f m, median %.3f s per frame", len(times), height,
-             float(np.median(times)))
+        progress.frame(frame, "%d joints fitted", int(np.isfinite(p).all(axis=-1).sum()))
+    progress.done("%d joints, height %.3f m", len(names), height)
     write_joints(args.joints, args.frames, [names] * len(positions), positions)
     m = fitter.model
     write_json(args.structure, {
@@ -146,19 +144,22 @@ def _run_kimimaro(args):
             k = index[f]
             keep, kept = reduce_to_budget(positions[k], parents[k], budget=params.budget)
             results.append((positions[k][keep] / 1000.0, kept))
+        log.info("%s: %d frames of %s reduced to at most %d joints", args.method, len(results),
+                 args.dense, params.budget)
         _peer_output(args, args.frames, results, args.method)
         return
     peer = SkeletonPeer(method=variant, params=params)
-    results, times = [], []
+    results = []
+    progress = FrameProgress(args.method, len(args.frames), logger=log)
     for frame in args.frames:
         hull = _load(args.hulls, frame)
-        start = time.perf_counter()
         pos, par = peer.joints(hull.occupancy, hull.origin, hull.voxel_size)
-        times.append(time.perf_counter() - start)
         if len(pos) == 0:
             log.warning("%s: frame %d gives no skeleton (empty hull?)", args.hulls, frame)
         results.append((pos, par))
-    log.info("%s: %d frames, median %.3f s per frame", args.method, len(times), float(np.median(times)))
+        progress.frame(frame, "%d joints", len(pos))
+    counts = [len(p) for p, _ in results]
+    progress.done("%d-%d joints per frame", min(counts, default=0), max(counts, default=0))
     _peer_output(args, args.frames, results, args.method)
 
 

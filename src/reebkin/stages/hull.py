@@ -1,7 +1,6 @@
 """``reebkin hull``: visual hull of frames by coarse-to-fine carving."""
 
 import logging
-import time
 from pathlib import Path
 
 import cv2
@@ -11,6 +10,7 @@ from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
 from ..hull.carve import HullCarver, HullParams, save_hull
 from ..params import from_mapping
+from ..progress import FrameProgress
 
 __all__ = ["add_arguments", "run"]
 
@@ -51,10 +51,13 @@ def run(args):
     cameras = load_calibration(args.dataset / "calibration.json")
     carver = HullCarver(cameras, params=params)
     log.info("hull grid %s of %.1f mm over %s m", carver.shape, params.voxel_mm, carver.bounds.round(3).tolist())
+    progress = FrameProgress("hull", len(args.frames), logger=log)
+    voxels = 0
     for frame in args.frames:
-        start = time.perf_counter()
         masks = _read_masks(args.silhouettes, cameras, frame, params.missing_silhouette)
         hull = carver.carve(masks, frame=frame, method=params.method)
         save_hull(args.output.format(frame=f"{frame:06d}"), hull)
-        log.info("frame %d: %d voxels, %.3f m^3, %.3f s", frame, int(hull.occupancy.sum()), hull.volume,
-                 time.perf_counter() - start)
+        n = int(hull.occupancy.sum())
+        voxels += n
+        progress.frame(frame, "%d voxels, %.3f m^3", n, hull.volume)
+    progress.done("%d voxels per frame on average", voxels // max(len(args.frames), 1))

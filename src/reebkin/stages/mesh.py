@@ -1,13 +1,13 @@
 """``reebkin mesh``: marching-cubes surface of hull frames (paper Sec 2.1 step 2)."""
 
 import logging
-import time
 
 from ..cli import json_arg, parse_frames
 from ..hull.carve import load_hull
 from ..mesh.plyio import write_ply
 from ..mesh.surface import MeshParams, extract_surface
 from ..params import from_mapping
+from ..progress import FrameProgress
 
 __all__ = ["add_arguments", "run"]
 
@@ -25,12 +25,14 @@ def add_arguments(parser):
 def run(args):
     """Mesh each frame's hull and write its PLY."""
     params = from_mapping(MeshParams, args.params, where="config key 'mesh'")
+    progress = FrameProgress("mesh", len(args.frames), logger=log)
+    counts = []
     for frame in args.frames:
-        start = time.perf_counter()
         path = args.input.format(frame=f"{frame:06d}")
         hull = load_hull(path)
         vertices, faces = extract_surface(hull.occupancy, hull.origin, hull.voxel_size, params=params,
                                           where=f"{path} (frame {frame})")
         write_ply(args.output.format(frame=f"{frame:06d}"), vertices, faces)
-        log.info("frame %d: %d vertices, %d faces, %.3f s", frame, len(vertices), len(faces),
-                 time.perf_counter() - start)
+        counts.append(len(vertices))
+        progress.frame(frame, "%d vertices, %d faces", len(vertices), len(faces))
+    progress.done("%d-%d vertices per frame", min(counts, default=0), max(counts, default=0))

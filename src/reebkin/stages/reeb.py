@@ -2,7 +2,6 @@
 
 import dataclasses
 import logging
-import time
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
 from ..mesh.plyio import read_ply
 from ..params import from_mapping
+from ..progress import FrameProgress
 from ..reeb.geodesic import GeodesicIntegral, GeodesicParams, normalize_mu
 from ..reeb.graph import ReebParams, build_reeb_graph, save_reeb_graph, topology
 
@@ -37,8 +37,9 @@ def run(args):
     """Compute mu_n (Eq 1, normalised) and the Reeb graph of each frame; write both."""
     geo = from_mapping(GeodesicParams, args.geodesic, where="config key 'geodesic'")
     params = from_mapping(ReebParams, args.params, where="config key 'reeb'")
+    progress = FrameProgress("reeb", len(args.frames), logger=log)
+    nodes = []
     for frame in args.frames:
-        start = time.perf_counter()
         tag = f"{frame:06d}"
         path = args.mesh.format(frame=tag)
         if not Path(path).exists():
@@ -54,6 +55,9 @@ def run(args):
             np.save(tmp, mu_n)
         save_reeb_graph(args.output.format(frame=tag), graph)
         t = topology(graph.levels[-1])
-        log.info("frame %d: %d vertices, %d nodes at R=%d, %d end-points, branches %s, %d loops, %.3f s",
-                 frame, len(vertices), graph.levels[-1].n_nodes, params.resolution, t.n_end,
-                 list(t.branch_degrees), t.n_loops, time.perf_counter() - start)
+        nodes.append(graph.levels[-1].n_nodes)
+        progress.frame(frame, "%d vertices, %d nodes at R=%d, %d end-points, branches %s, %d loops",
+                       len(vertices), nodes[-1], params.resolution, t.n_end, list(t.branch_degrees),
+                       t.n_loops)
+    progress.done("%d-%d nodes at R=%d", min(nodes, default=0), max(nodes, default=0),
+                  params.resolution)

@@ -2,16 +2,17 @@
 
 import json
 import logging
-import time
 from pathlib import Path
 
 import cv2
+import numpy as np
 
 from ..atomic import atomic_path
 from ..cli import json_arg
 from ..errors import ReebkinError
 from ..hull.silhouette import SilhouetteExtractor, SilhouetteParams, read_camera_frames, read_image
 from ..params import from_mapping
+from ..progress import FrameProgress
 
 __all__ = ["add_arguments", "run", "load_dataset_info"]
 
@@ -54,7 +55,6 @@ def load_dataset_info(dataset):
 
 def run(args):
     """Write one 0/255 mask per frame of dataset.json for one camera."""
-    start = time.perf_counter()
     params = from_mapping(SilhouetteParams, args.params, where="config key 'silhouettes'")
     info = load_dataset_info(args.dataset)
     cameras = info.get("cameras")
@@ -65,6 +65,7 @@ def run(args):
                             what=f"background plate of camera '{args.camera}'")
     extractor = SilhouetteExtractor(background, params=params)
     n_empty = 0
+    progress = FrameProgress(f"silhouettes of camera '{args.camera}'", len(info["frames"]), logger=log)
     for frame, image in read_camera_frames(args.dataset, args.camera, info["frames"]):
         if image.shape != background.shape:
             raise ReebkinError(f"{args.dataset}: camera '{args.camera}' frame {frame} is "
@@ -79,5 +80,5 @@ def run(args):
         with atomic_path(out) as tmp:
             if not cv2.imwrite(str(tmp), mask):
                 raise ReebkinError(f"{out}: cannot be written; check the output directory")
-    log.info("camera '%s': %d silhouettes written, %d empty, %.3f s", args.camera, len(info["frames"]), n_empty,
-             time.perf_counter() - start)
+        progress.frame(frame, "%d foreground pixels", int(np.count_nonzero(mask)))
+    progress.done("%d silhouettes written, %d empty", progress.count, n_empty)
