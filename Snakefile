@@ -1,7 +1,9 @@
 # reebkin: kinematic structure of a moving person from multi-view video (see README.md).
+import sys
 from pathlib import Path
 
 from snakemake.common.configfile import load_configfile
+from snakemake.logging import logger
 from snakemake.utils import min_version
 
 from reebkin.config import check_config, run_config
@@ -17,12 +19,16 @@ configfile: "config/config.yaml"
 # replaces the default run's instead (README "Configuration"). The run config is then checked
 # (one line naming the bad key) and completed with every default before any job.
 try:
+    _user = [load_configfile(f) for f in workflow.overwrite_configfiles]
     _run = run_config(load_configfile("config/config.yaml") if Path("config/config.yaml").exists() else {},
-                      [load_configfile(f) for f in workflow.overwrite_configfiles],
-                      dict(workflow.config_settings.config))
+                      _user, dict(workflow.config_settings.config))
     _run = check_config(_run)
 except ReebkinError as exc:
-    raise WorkflowError(str(exc)) from None
+    # One line naming the key, as the stages report (a WorkflowError would add its own header).
+    print(f"reebkin: error: {exc}", file=sys.stderr)
+    sys.exit(1)
+if any("datasets" in u for u in _user):
+    logger.info(f"Datasets {', '.join(_run['datasets'])} (of the --configfile) replace config/config.yaml's.")
 config.clear()
 config.update(_run)
 
