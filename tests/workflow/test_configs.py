@@ -47,9 +47,18 @@ def _defaults(cls):
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_config_plans_its_own_datasets_and_method(tmp_path, name):
+    own = yaml.safe_load((ROOT / "config" / name).read_text())
+    shutil.copytree(ROOT / "config", tmp_path / "config")
+    # A source's path is relative to the working directory: the checkout's, not the scratch one.
+    for source in own["datasets"].values():
+        if source.get("path"):
+            path = (ROOT / source["path"]).resolve()
+            if not path.exists():
+                pytest.skip(f"{path} is absent (../shared)")
+            source["path"] = str(path)
+    (tmp_path / "config" / name).write_text(yaml.safe_dump(own, sort_keys=False))
     args = () if name == "config.yaml" else ("--configfile", f"config/{name}")
     config, synth = _planned(_dry_run(tmp_path, *args))
-    own = yaml.safe_load((ROOT / "config" / name).read_text())
     assert list(config["datasets"]) == list(own["datasets"])
     first = next(iter(own["datasets"]))
     synthetic = {d for d, s in own["datasets"].items() if s.get("kind", "deepmimic") != "studio"}

@@ -17,6 +17,7 @@ import numpy as np
 from ..atomic import atomic_dir
 from ..errors import ReebkinError
 from ..params import from_mapping, param
+from ..progress import FrameProgress
 
 __all__ = ["SynthParams", "synthesise_dataset", "load_source_motion", "place_motion", "VIDEO_EXTENSIONS"]
 
@@ -256,13 +257,16 @@ def synthesise_dataset(out_dir, *, name, source, params, seed):
         try:
             for cid in cam_ids:
                 writers.append(_video_writer(tmp / "videos" / f"{cid}{ext}", params, float(motion.fps)))
+            progress = FrameProgress(f"synth {name}", len(frames), logger=log)
             for f in frames:
                 out = renderer.render(model.pose(motion.positions[f]), frame=f)
                 for cid, w, image, mask in zip(cam_ids, writers, out.images, out.masks):
                     w.write(image)
                     _imwrite(tmp / "groundtruth" / "masks" / cid / f"{f:06d}.png", mask)
-                if f % 10 == 0:
-                    log.info("synth %s: frame %d/%d", name, f + 1, len(frames))
+                progress.frame(f, "%d views, %d person pixels", len(cam_ids),
+                               sum(int(np.count_nonzero(m)) for m in out.masks))
+            progress.done("%d cameras of %dx%d, subject %.0f mm", len(cam_ids), params.width,
+                          params.height, height_mm)
         finally:
             for w in writers:
                 w.release()
