@@ -25,7 +25,7 @@ from reebkin.atomic import write_text
 from reebkin.errors import ReebkinError
 from reebkin.hull import SilhouetteExtractor, SilhouetteParams, read_camera_frames, read_image
 from reebkin.params import from_mapping
-from reebkin.stages.silhouettes import load_dataset_info
+from reebkin.studio import load_studio
 
 OUT = Path(__file__).parent / "out" / "bench_silhouettes.csv"
 TARGET_IOU = 0.98
@@ -48,16 +48,14 @@ def main():
     logging.basicConfig(level=logging.WARNING, format="%(message)s")
     try:
         params = from_mapping(SilhouetteParams, json.loads(args.params), where="--params")
-        info = load_dataset_info(args.dataset)
-        cameras = args.cameras.split(",") if args.cameras else info.get("cameras")
-        if not cameras:
-            raise ReebkinError(f"{args.dataset / 'dataset.json'}: no 'cameras' list; pass --cameras")
+        studio = load_studio(args.dataset)
+        cameras = args.cameras.split(",") if args.cameras else list(studio.cameras)
         rows = []
         for cam in cameras:
-            background = read_image(args.dataset / "backgrounds" / f"{cam}.png", what=f"plate of '{cam}'")
+            background = read_image(studio.background_path(cam), what=f"plate of '{cam}'")
             extractor = SilhouetteExtractor(background, params=params)
-            scored = set(info["frames"][::args.stride])
-            for frame, image in read_camera_frames(args.dataset, cam, info["frames"]):
+            scored = set(studio.frames[::args.stride])
+            for frame, image in read_camera_frames(studio, cam, studio.frames):
                 if frame not in scored:
                     continue
                 truth_path = args.dataset / "groundtruth" / "masks" / cam / f"{frame:06d}.png"

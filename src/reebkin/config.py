@@ -51,12 +51,18 @@ class DatasetSource:
                       "for kind 'deepmimic'.")
     path: str = param("", "BVH file (kind 'bvh') or studio directory (kind 'studio'); relative "
                       "to the working directory.")
+    manifest: str = param("", "Kind 'studio': the studio's manifest when it is kept outside the studio "
+                          "directory (a read-only dataset); empty = 'path'/dataset.yaml, else "
+                          "dataset.json. Without 'path', the manifest's 'root' key (or its own "
+                          "directory) is the studio directory.")
     unit_scale: float = param(1.0, "Metres per BVH file unit (CMU files: 0.056444).",
                               exclusive_minimum=0.0)
     loops: int = param(1, "Repetitions of the clip, the root's travel carried on.", minimum=1)
     fps: float = param(30.0, "Frame rate the clip is resampled to.", exclusive_minimum=0.0)
-    start: int = param(0, "First frame (after resampling) kept.", minimum=0)
-    max_frames: int = param(0, "At most this many frames (0: all).", minimum=0)
+    start: int = param(0, "First frame (after resampling) kept; for a studio, the position in its "
+                       "manifest's frame list of the first frame kept.", minimum=0)
+    max_frames: int = param(0, "At most this many frames (0: all); for a studio, of its manifest's "
+                            "frame list (gaps count as nothing).", minimum=0)
 
 
 @dataclasses.dataclass(frozen=True)

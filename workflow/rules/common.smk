@@ -1,12 +1,14 @@
 import functools
 import json
+import shlex
 import sys
 from pathlib import Path
 
 import pandas as pd
 from snakemake.utils import Paramspace
 
-from reebkin.stages.evaluate import has_groundtruth as has_groundtruth_files
+from reebkin.errors import ReebkinError
+from reebkin.studio import load_studio
 
 
 wildcard_constraints:
@@ -89,25 +91,107 @@ def is_studio(dataset):
 def get_dataset_dir(dataset):
     """A studio's own directory, or the synthesised one (shared by sweep points that keep synth)."""
     if is_studio(dataset):
-        return get_source(dataset)["path"]
+        source = get_source(dataset)
+        return source.get("path") or None
     base, overrides = get_variant(dataset)
     return f"resources/datasets/{dataset if 'synth' in overrides else base}"
 
 
-def get_dataset_info(dataset):
-    """dataset.json of a dataset (after its synthesis, for synthetic ones)."""
+@functools.cache
+def get_studio(dataset):
+    """The reebkin.studio.Studio of a dataset (after its synthesis, for synthetic ones).
+
+    A studio's frames are its manifest's, cut to the config entry's start and max_frames
+    (positions in the manifest's frame list, as for a clip); a synthetic dataset was cut when
+    it was made.
+    """
+    source = get_source(dataset)
     if not is_studio(dataset):
         checkpoints.synth.get(dataset=Path(get_dataset_dir(dataset)).name)
-    path = Path(get_dataset_dir(dataset)) / "dataset.json"
-    if not path.exists():
-        raise WorkflowError(f"{path}: a studio directory needs dataset.json "
-                            '({"fps", "frames", "cameras"}); see README.md, "Your own studio"')
-    return json.loads(path.read_text())
+    try:
+        studio = load_studio(get_dataset_dir(dataset), manifest=source.get("manifest") or None)
+        if is_studio(dataset):
+            studio = studio.subset(start=source.get("start", 0), max_frames=source.get("max_frames", 0))
+    except ReebkinError as exc:
+        raise WorkflowError(f"dataset '{dataset}': {exc}")
+    return studio
+
+
+def get_studio_args(wildcards):
+    """Params function: how a stage names the dataset (--dataset DIR [--studio-manifest FILE])."""
+    studio = get_studio(wildcards.dataset)
+    args = ["--dataset", str(studio.root)]
+    if is_studio(wildcards.dataset) and get_source(wildcards.dataset).get("manifest"):
+        args += ["--studio-manifest", str(studio.manifest)]
+    return " ".join(shlex.quote(a) for a in args)
+
+
+def get_manifest_input(wildcards):
+    """Input function: the synthesised dataset directory, or the studio's manifest file.
+
+    Files inside the synth checkpoint's directory() output cannot be inputs of their own, so a
+    synthetic dataset is tracked as the directory (synthesis rewrites it whole).
+    """
+    if not is_studio(wildcards.dataset):
+        return [get_dataset_dir(wildcards.dataset)]
+    return [str(get_studio(wildcards.dataset).manifest)]
+
+
+def get_chunk_frame_list(wildcards):
+    lo, hi = (int(x) for x in wildcards.chunk.split("-"))
+    return [f for f in get_studio(wildcards.dataset).frames if lo <= f <= hi]
+
+
+def get_silhouettes_inputs(wildcards):
+    """Input function of one camera's background subtraction: its video or images and its plate."""
+    inputs = get_manifest_input(wildcards)
+    if is_studio(wildcards.dataset):
+        inputs += [str(p) for p in get_studio(wildcards.dataset).input_files(cameras=[wildcards.camera])]
+    return inputs
+
+
+def get_hull_inputs(wildcards):
+    """Input function of one hull chunk: every file it reads for its frames."""
+    dataset = wildcards.dataset
+    inputs = get_manifest_input(wildcards)
+    studio = get_studio(dataset)
+    if studio.input_form in ("videos", "images"):
+        inputs += expand("results/silhouettes/{dataset}/{camera}.silhouettes.tsv", dataset=dataset,
+                         camera=studio.cameras)
+    if is_studio(dataset):
+        if studio.needs_cameras:
+            inputs += [str(p) for p in studio.calibration_files()]
+        if studio.input_form not in ("videos", "images"):
+            inputs += [str(p) for p in studio.input_files(frames=get_chunk_frame_list(wildcards))]
+    return inputs
+
+
+def get_mesh_inputs(wildcards):
+    """Input function of one mesh chunk: the hull chunk, or a meshes studio's own meshes."""
+    studio = get_studio(wildcards.dataset)
+    if studio.input_form == "meshes":
+        return get_manifest_input(wildcards) + [
+            str(p) for p in studio.input_files(frames=get_chunk_frame_list(wildcards))]
+    return [f"results/hull/{wildcards.dataset}/{wildcards.chunk}.hull.tsv"]
+
+
+def get_mesh_source_args(wildcards):
+    """Params function: what the mesh stage reads: the hull pattern, or the studio's meshes."""
+    if get_studio(wildcards.dataset).input_form == "meshes":
+        return get_studio_args(wildcards)
+    return "--input " + shlex.quote(f"results/hull/{wildcards.dataset}/{{frame}}.hull.npz")
+
+
+def get_silhouettes_pattern_args(wildcards):
+    """Params function: --silhouettes PATTERN when the hull is carved from the silhouettes stage's masks."""
+    if get_studio(wildcards.dataset).input_form in ("videos", "images"):
+        return "--silhouettes " + shlex.quote(f"results/silhouettes/{wildcards.dataset}/{{camera}}/{{frame}}.png")
+    return ""
 
 
 def get_chunks(dataset):
     """Chunk names 'first-last' (6-digit frames) of frames_per_job frames each."""
-    frames = get_dataset_info(dataset)["frames"]
+    frames = get_studio(dataset).frames
     # The schema fills every default before the rules run (validate in the Snakefile).
     n = get_section(dataset, "execution")["frames_per_job"]
     return [f"{frames[i]:06d}-{frames[min(i + n, len(frames)) - 1]:06d}"
@@ -116,36 +200,38 @@ def get_chunks(dataset):
 
 def get_chunk_frames(wildcards):
     """The --frames argument of one chunk: its frames that the dataset has."""
-    lo, hi = (int(x) for x in wildcards.chunk.split("-"))
-    frames = [f for f in get_dataset_info(wildcards.dataset)["frames"] if lo <= f <= hi]
-    return ",".join(str(f) for f in frames)
+    return ",".join(str(f) for f in get_chunk_frame_list(wildcards))
 
 
 def get_all_frames(wildcards):
-    return ",".join(str(f) for f in get_dataset_info(wildcards.dataset)["frames"])
+    return ",".join(str(f) for f in get_studio(wildcards.dataset).frames)
 
 
-def has_ready_silhouettes(dataset):
-    return is_studio(dataset) and (Path(get_dataset_dir(dataset)) / "silhouettes").is_dir()
+def get_cameras(dataset):
+    return get_studio(dataset).cameras
+
+
+def get_fps(wildcards):
+    return get_studio(wildcards.dataset).fps
 
 
 def has_groundtruth(dataset):
-    """Synthesis always writes ground truth; a studio has it when it brings the files."""
-    return not is_studio(dataset) or has_groundtruth_files(get_dataset_dir(dataset))
+    """Synthesis always writes ground truth; a studio has it when its manifest names (or holds) it."""
+    return not is_studio(dataset) or get_studio(dataset).groundtruth is not None
 
 
-def get_silhouette_inputs(wildcards):
-    if has_ready_silhouettes(wildcards.dataset):
-        return []
-    cameras = get_dataset_info(wildcards.dataset)["cameras"]
-    return expand("results/silhouettes/{dataset}/{camera}.silhouettes.tsv",
-                  dataset=wildcards.dataset, camera=cameras)
+def get_groundtruth_dir(wildcards):
+    if not is_studio(wildcards.dataset):
+        return f"{get_dataset_dir(wildcards.dataset)}/groundtruth"
+    return str(get_studio(wildcards.dataset).groundtruth_dir)
 
 
-def get_silhouette_pattern(wildcards):
-    if has_ready_silhouettes(wildcards.dataset):
-        return f"{get_dataset_dir(wildcards.dataset)}/silhouettes/{{camera}}/{{frame}}.png"
-    return f"results/silhouettes/{wildcards.dataset}/{{camera}}/{{frame}}.png"
+def get_groundtruth_inputs(wildcards):
+    """Input function of the evaluation: the ground-truth files (the synthesised directory)."""
+    inputs = get_manifest_input(wildcards)
+    if is_studio(wildcards.dataset):
+        inputs += [str(p) for p in get_studio(wildcards.dataset).groundtruth_files()]
+    return inputs
 
 
 def get_stage_manifests(stage, kind):
@@ -253,7 +339,7 @@ def get_frame_reeb_manifest(wildcards):
 
 def get_picture_frames(dataset):
     """Frames pictured with their Reeb graph: figures.frames_shown, else first, middle, last."""
-    frames = get_dataset_info(dataset)["frames"]
+    frames = list(get_studio(dataset).frames)
     shown = get_section(dataset, "figures").get("frames_shown") or [frames[0], frames[len(frames) // 2], frames[-1]]
     return [f for f in shown if f in frames]
 

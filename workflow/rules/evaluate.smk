@@ -5,7 +5,7 @@
 rule baseline:
     input:
         hulls=get_stage_manifests("hull", "hull"),
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        dataset=get_manifest_input,
     output:
         joints="results/baselines/{dataset}/{method}.joints.parquet",
         structure="results/baselines/{dataset}/{method}.structure.json",
@@ -20,16 +20,17 @@ rule baseline:
     params:
         frames=get_all_frames,
         hulls=get_frame_pattern("hull", "hull", "npz"),
+        studio=get_studio_args,
         cfg=lambda wildcards: get_cli_params("cylinder" if wildcards.method == "cylinder" else "peer")(wildcards),
     shell:
-        "reebkin baseline --method {wildcards.method} --hulls {params.hulls:q} --frames {params.frames} --params {params.cfg:q} --joints {output.joints:q} --structure {output.structure:q} 2> {log:q}"
+        "reebkin baseline --method {wildcards.method} --hulls {params.hulls:q} --frames {params.frames} {params.studio} --params {params.cfg:q} --joints {output.joints:q} --structure {output.structure:q} 2> {log:q}"
 
 
 rule baseline_budget:
     input:
         dense="results/baselines/{dataset}/kimimaro_dense.joints.parquet",
         hulls=get_stage_manifests("hull", "hull"),
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        dataset=get_manifest_input,
     output:
         joints="results/baselines/{dataset}/kimimaro_budget.joints.parquet",
         structure="results/baselines/{dataset}/kimimaro_budget.structure.json",
@@ -50,7 +51,7 @@ rule baseline_budget:
 rule evaluate:
     input:
         unpack(get_method_result),
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        groundtruth=get_groundtruth_inputs,
     output:
         frames="results/eval/{dataset}/{method}.frames.tsv",
         summary="results/eval/{dataset}/{method}.summary.tsv",
@@ -63,9 +64,10 @@ rule evaluate:
         "results/benchmarks/eval/{dataset}/{method}.tsv"
     params:
         frames=get_all_frames,
+        groundtruth=get_groundtruth_dir,
         cfg=get_cli_params("evaluate"),
     shell:
-        "reebkin evaluate --groundtruth {input.dataset:q}/groundtruth --joints {input.joints:q} --structure {input.structure:q} --method {wildcards.method} --frames {params.frames} --params {params.cfg:q} --frames-table {output.frames:q} --summary {output.summary:q} --joint-set {output.joint_set:q} 2> {log:q}"
+        "reebkin evaluate --groundtruth {params.groundtruth:q} --joints {input.joints:q} --structure {input.structure:q} --method {wildcards.method} --frames {params.frames} --params {params.cfg:q} --frames-table {output.frames:q} --summary {output.summary:q} --joint-set {output.joint_set:q} 2> {log:q}"
 
 
 rule figures:
@@ -75,7 +77,7 @@ rule figures:
         joints=lambda wildcards: [get_method_result(wildcards, m)["joints"] for m in METHODS],
         structures=lambda wildcards: [get_method_result(wildcards, m)["structure"] for m in METHODS],
         hulls=get_stage_manifests("hull", "hull"),
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        groundtruth=get_groundtruth_inputs,
     output:
         edist=report("results/figures/{dataset}/edist.png", caption="../report/edist.rst", category="Evaluation", subcategory="{dataset}"),
         vdist=report("results/figures/{dataset}/vdist.png", caption="../report/vdist.rst", category="Evaluation", subcategory="{dataset}"),
@@ -90,15 +92,16 @@ rule figures:
         "results/benchmarks/figures/{dataset}.tsv"
     params:
         hulls=get_frame_pattern("hull", "hull", "npz"),
+        groundtruth=get_groundtruth_dir,
+        studio=get_studio_args,
         cfg=get_cli_params("figures"),
     shell:
-        "reebkin figures --frames-tables {input.frames:q} --summaries {input.summaries:q} --joints {input.joints:q} --structures {input.structures:q} --groundtruth {input.dataset:q}/groundtruth --hulls {params.hulls:q} --animate reebkin --params {params.cfg:q} --edist-png {output.edist:q} --vdist-png {output.vdist:q} --structures-png {output.structures:q} --animation-gif {output.animation:q} --summary-png {output.summary:q} 2> {log:q}"
+        "reebkin figures {params.studio} --frames-tables {input.frames:q} --summaries {input.summaries:q} --joints {input.joints:q} --structures {input.structures:q} --groundtruth {params.groundtruth:q} --hulls {params.hulls:q} --animate reebkin --params {params.cfg:q} --edist-png {output.edist:q} --vdist-png {output.vdist:q} --structures-png {output.structures:q} --animation-gif {output.animation:q} --summary-png {output.summary:q} 2> {log:q}"
 
 
 rule picture:
     input:
         graphs=get_frame_reeb_manifest,
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
     output:
         report("results/figures/{dataset}/reeb/{frame}.reeb.png", caption="../report/reeb.rst", category="Reeb graphs", subcategory="{dataset}"),
     log:

@@ -5,7 +5,6 @@
 checkpoint select:
     input:
         graphs=get_stage_manifests("reeb", "reeb"),
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
     output:
         qualify=report("results/select/{dataset}/qualify.tsv", caption="../report/qualify.rst", category="Initial models", subcategory="{dataset}"),
         intervals="results/select/{dataset}/intervals.tsv",
@@ -36,11 +35,12 @@ rule fit:
     benchmark:
         "results/benchmarks/fit/{dataset}/{interval}.tsv"
     params:
+        frames=get_all_frames,
         graphs=get_frame_pattern("reeb", "reeb", "json"),
         cfg=get_cli_params("deform"),
         similarity=get_cli_params("similarity"),
     shell:
-        "reebkin fit --intervals {input.intervals:q} --interval {wildcards.interval} --graphs {params.graphs:q} --params {params.cfg:q} --similarity {params.similarity:q} --output {output:q} 2> {log:q}"
+        "reebkin fit --intervals {input.intervals:q} --interval {wildcards.interval} --frames {params.frames} --graphs {params.graphs:q} --params {params.cfg:q} --similarity {params.similarity:q} --output {output:q} 2> {log:q}"
 
 
 rule cluster:
@@ -64,7 +64,7 @@ rule integrate:
     input:
         kin=get_interval_outputs("kin", "kin", "json"),
         fits=get_interval_outputs("fit", "fit", "npz"),
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        dataset=get_manifest_input,
     output:
         structure="results/{dataset}/kinematic_structure.json",
         joints="results/{dataset}/joints.parquet",
@@ -79,10 +79,11 @@ rule integrate:
         frames=get_all_frames,
         graphs=get_frame_pattern("reeb", "reeb", "json"),
         meshes=get_frame_pattern("mesh", "mesh", "ply"),
-        fps=lambda wildcards: get_dataset_info(wildcards.dataset)["fps"],
+        fps=get_fps,
+        studio=get_studio_args,
         cfg=get_cli_params("integrate"),
     shell:
-        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --meshes {params.meshes:q} --frames {params.frames} --fps {params.fps} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
+        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --meshes {params.meshes:q} --frames {params.frames} --fps {params.fps} {params.studio} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
 
 
 rule segments:

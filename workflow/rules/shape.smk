@@ -4,7 +4,7 @@
 
 rule silhouettes:
     input:
-        lambda wildcards: get_dataset_dir(wildcards.dataset),
+        get_silhouettes_inputs,
     output:
         "results/silhouettes/{dataset}/{camera}.silhouettes.tsv",
     log:
@@ -14,16 +14,17 @@ rule silhouettes:
     benchmark:
         "results/benchmarks/silhouettes/{dataset}/{camera}.tsv"
     params:
+        studio=get_studio_args,
+        frames=get_all_frames,
         pattern=lambda wildcards: f"results/silhouettes/{wildcards.dataset}/{wildcards.camera}/{{frame}}.png",
         cfg=get_cli_params("silhouettes"),
     shell:
-        "reebkin silhouettes --dataset {input:q} --camera {wildcards.camera:q} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
+        "reebkin silhouettes {params.studio} --camera {wildcards.camera:q} --frames {params.frames} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
 
 
 rule hull:
     input:
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
-        silhouettes=get_silhouette_inputs,
+        get_hull_inputs,
     output:
         "results/hull/{dataset}/{chunk}.hull.tsv",
     log:
@@ -33,17 +34,18 @@ rule hull:
     benchmark:
         "results/benchmarks/hull/{dataset}/{chunk}.tsv"
     params:
+        studio=get_studio_args,
         frames=get_chunk_frames,
-        silhouettes=get_silhouette_pattern,
+        silhouettes=get_silhouettes_pattern_args,
         pattern=get_frame_pattern("hull", "hull", "npz"),
         cfg=get_cli_params("hull"),
     shell:
-        "reebkin hull --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --frames {params.frames} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
+        "reebkin hull {params.studio} {params.silhouettes} --frames {params.frames} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
 
 
 rule mesh:
     input:
-        "results/hull/{dataset}/{chunk}.hull.tsv",
+        get_mesh_inputs,
     output:
         "results/mesh/{dataset}/{chunk}.mesh.tsv",
     log:
@@ -54,11 +56,11 @@ rule mesh:
         "results/benchmarks/mesh/{dataset}/{chunk}.tsv"
     params:
         frames=get_chunk_frames,
-        hulls=get_frame_pattern("hull", "hull", "npz"),
+        source=get_mesh_source_args,
         pattern=get_frame_pattern("mesh", "mesh", "ply"),
         cfg=get_cli_params("mesh"),
     shell:
-        "reebkin mesh --input {params.hulls:q} --frames {params.frames} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
+        "reebkin mesh {params.source} --frames {params.frames} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
 
 
 rule reeb:

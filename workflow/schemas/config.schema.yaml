@@ -35,6 +35,12 @@ properties:
           description: BVH file (kind 'bvh') or studio directory (kind 'studio'); relative to the working
             directory.
           default: ''
+        manifest:
+          type: string
+          description: 'Kind ''studio'': the studio''s manifest when it is kept outside the studio directory
+            (a read-only dataset); empty = ''path''/dataset.yaml, else dataset.json. Without ''path'',
+            the manifest''s ''root'' key (or its own directory) is the studio directory.'
+          default: ''
         unit_scale:
           type: number
           exclusiveMinimum: 0.0
@@ -53,12 +59,14 @@ properties:
         start:
           type: integer
           minimum: 0
-          description: First frame (after resampling) kept.
+          description: First frame (after resampling) kept; for a studio, the position in its manifest's
+            frame list of the first frame kept.
           default: 0
         max_frames:
           type: integer
           minimum: 0
-          description: 'At most this many frames (0: all).'
+          description: 'At most this many frames (0: all); for a studio, of its manifest''s frame list
+            (gaps count as nothing).'
           default: 0
     description: 'Datasets to process: name -> source.'
     default:

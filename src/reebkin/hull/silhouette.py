@@ -297,13 +297,14 @@ def read_camera_frames(dataset, camera, frames):
 
     Parameters
     ----------
-    dataset : str or Path
-        Dataset directory with ``videos/{camera}.mp4`` (or ``.avi``,
-        ``.mkv``, ``.mov``; frame ``i`` of the video is ``frames[i]``) or
-        ``images/{camera}/{frame:06d}.png``.
+    dataset : Studio, str or Path
+        A studio (see :mod:`reebkin.studio`) or its directory, with
+        ``videos`` or ``images`` input. Frame number ``n`` is the video's
+        frame index ``n - video_first_frame``; images are named by the
+        studio's pattern.
     camera : str
     frames : sequence of int
-        The dataset's frame list, in video order.
+        Frame numbers, increasing.
 
     Yields
     ------
@@ -314,32 +315,13 @@ def read_camera_frames(dataset, camera, frames):
     Raises
     ------
     ReebkinError
-        When neither source exists or the video has fewer frames than listed.
+        When the source is missing or the video ends before a listed frame.
     """
-    dataset = Path(dataset)
-    for suffix in VIDEO_SUFFIXES:
-        video = dataset / "videos" / f"{camera}{suffix}"
-        if video.is_file():
-            yield from _read_video(video, camera, frames)
-            return
-    folder = dataset / "images" / camera
-    if not folder.is_dir():
-        raise ReebkinError(f"{dataset}: camera '{camera}' has neither {camera}.mp4 in videos/ nor "
-                           f"images/{camera}/; add its video or image sequence")
-    for frame in frames:
-        yield frame, read_image(folder / f"{frame:06d}.png", what=f"frame {frame} of camera '{camera}'")
+    from ..studio import Studio, load_studio
+    from ..studio.inputs import read_camera_frames as read
 
-
-def _read_video(path, camera, frames):
-    capture = cv2.VideoCapture(str(path))
-    if not capture.isOpened():
-        raise ReebkinError(f"{path}: camera '{camera}' video cannot be opened; re-encode it as H.264 mp4")
-    try:
-        for i, frame in enumerate(frames):
-            ok, image = capture.read()
-            if not ok:
-                raise ReebkinError(f"{path}: camera '{camera}' video has only {i} frames but dataset.json "
-                                   f"lists {len(frames)}; re-export the video or shorten the frame list")
-            yield frame, image
-    finally:
-        capture.release()
+    studio = dataset if isinstance(dataset, Studio) else load_studio(dataset)
+    if camera not in studio.cameras:
+        raise ReebkinError(f"{studio.manifest}: camera '{camera}' is not listed (cameras: "
+                           f"{list(studio.cameras)}); pass one of them")
+    yield from read(studio, camera, frames)

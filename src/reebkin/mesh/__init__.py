@@ -5,7 +5,7 @@ when a mesh is decimated, so the Reeb stage can read PLY files quickly.
 """
 
 from .plyio import read_ply, write_ply
-from .surface import MeshParams, SurfaceCheck, check_surface, extract_surface, taubin_smooth
+from .surface import MeshParams, SurfaceCheck, check_surface, extract_surface, prepare_surface, taubin_smooth
 
-__all__ = ["MeshParams", "SurfaceCheck", "check_surface", "extract_surface", "taubin_smooth",
+__all__ = ["MeshParams", "SurfaceCheck", "check_surface", "extract_surface", "prepare_surface", "taubin_smooth",
            "read_ply", "write_ply"]

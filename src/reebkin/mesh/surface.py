@@ -16,7 +16,7 @@ from skimage import measure
 from ..errors import ReebkinError
 from ..params import param
 
-__all__ = ["MeshParams", "SurfaceCheck", "extract_surface", "check_surface", "taubin_smooth"]
+__all__ = ["MeshParams", "SurfaceCheck", "extract_surface", "check_surface", "taubin_smooth", "prepare_surface"]
 
 log = logging.getLogger(__name__)
 
@@ -148,6 +148,45 @@ def extract_surface(occupancy, origin, voxel_size, *, params, where="occupancy")
     if params.smoothing_iterations:
         vertices = taubin_smooth(vertices, faces, iterations=params.smoothing_iterations,
                                  lam=params.taubin_lambda, mu=params.taubin_mu)
+    if params.target_vertices and len(vertices) > params.target_vertices:
+        vertices, faces = _decimate(vertices, faces, params, where)
+    return np.ascontiguousarray(vertices, dtype=np.float64), np.ascontiguousarray(faces, dtype=np.int64)
+
+
+def prepare_surface(vertices, faces, *, params, where="mesh"):
+    """A ready-made triangle mesh (a studio's own) made fit for the Reeb stage like a hull's surface.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+        World metres.
+    faces : (m, 3) int64
+    params : MeshParams
+        ``defects`` and ``target_vertices`` apply; no smoothing (the mesh has no voxel staircase).
+    where : str
+
+    Returns
+    -------
+    vertices : (n', 3) float64
+    faces : (m', 3) int64
+        The largest connected component, outward oriented, closed and manifold (or repaired), and
+        decimated to ``target_vertices``.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> box = o3d.geometry.TriangleMesh.create_box(1.0, 1.0, 1.0)
+    >>> v, f = prepare_surface(np.asarray(box.vertices), np.asarray(box.triangles)[:, ::-1],
+    ...                        params=MeshParams())
+    >>> v.shape, f.shape, bool(_signed_volume(v, f) > 0)
+    ((8, 3), (12, 3), True)
+    """
+    vertices = np.asarray(vertices, dtype=np.float64)
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    vertices, faces = _largest_component(vertices, faces, where)
+    if _signed_volume(vertices, faces) < 0:
+        faces = faces[:, ::-1].copy()
+    vertices, faces = _ensure_manifold(vertices, faces, params, where, "reading")
     if params.target_vertices and len(vertices) > params.target_vertices:
         vertices, faces = _decimate(vertices, faces, params, where)
     return np.ascontiguousarray(vertices, dtype=np.float64), np.ascontiguousarray(faces, dtype=np.int64)

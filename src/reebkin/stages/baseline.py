@@ -20,6 +20,7 @@ from ..atomic import atomic_path, write_json
 from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
 from ..params import from_mapping
+from .silhouettes import add_studio_arguments, studio_of
 
 __all__ = ["add_arguments", "run", "METHODS", "write_joints"]
 
@@ -38,11 +39,12 @@ def add_arguments(parser):
     parser.add_argument("--dense", type=Path, default=None,
                         help="kimimaro_budget only: reduce this kimimaro_dense joints table instead of "
                              "skeletonising the hulls")
+    add_studio_arguments(parser, required=False)
     parser.add_argument("--joints", required=True, type=Path, help="output joints .parquet")
     parser.add_argument("--structure", required=True, type=Path, help="output structure .json")
 
 
-def write_joints(path, frames, names, positions_m, parents=None):
+def write_joints(path, frames, names, positions_m, parents=None, *, rotation=None):
     """Write a joints table (metres in, millimetres out), atomically.
 
     Parameters
@@ -54,12 +56,17 @@ def write_joints(path, frames, names, positions_m, parents=None):
     positions_m : list of (N_f, 3) float64
     parents : list of (N_f,) sequences of str, optional
         Parent names (``""`` for a root) per frame: adds a ``parent`` column.
+    rotation : (3, 3) float64, optional
+        Studio-to-internal rotation of the studio's axes: internal positions
+        are written in the studio's own axes.
     """
     import pandas as pd
 
     counts = [len(n) for n in names]
     xyz = np.concatenate([np.asarray(p, np.float64).reshape(-1, 3) for p in positions_m]) * 1000.0 \
         if sum(counts) else np.zeros((0, 3))
+    if rotation is not None:
+        xyz = xyz @ np.asarray(rotation, np.float64)
     columns = {"frame": np.repeat(np.asarray(frames, np.int64), counts),
                "joint": np.concatenate([np.asarray(n, dtype=object) for n in names]) if sum(counts)
                else np.zeros(0, dtype=object)}
@@ -103,7 +110,7 @@ def _run_cylinder(args):
         positions.append(p)
     log.info("cylinder: %d frames, height %.3f m, median %.3f s per frame", len(times), height,
              float(np.median(times)))
-    write_joints(args.joints, args.frames, [names] * len(positions), positions)
+    write_joints(args.joints, args.frames, [names] * len(positions), positions, rotation=_rotation(args))
     m = fitter.model
     write_json(args.structure, {
         "method": "cylinder", "height_m": height, "per_frame_parents": False,
@@ -112,14 +119,20 @@ def _run_cylinder(args):
     })
 
 
-def _peer_output(args, frames, results, method):
+def _rotation(args):
+    """The studio's rotation when its axes are not the internal ones (hull joints go out in them)."""
+    studio = studio_of(args)
+    return None if studio is None or studio.axes.is_identity else studio.axes.rotation
+
+
+def _peer_output(args, frames, results, method, rotation=None):
     names, parents, positions = [], [], []
     for pos, par in results:
         n = [f"k{i:03d}" for i in range(len(pos))]
         names.append(n)
         parents.append(["" if p < 0 else n[p] for p in par])
         positions.append(pos)
-    write_joints(args.joints, frames, names, positions, parents)
+    write_joints(args.joints, frames, names, positions, parents, rotation=rotation)
     # "frames" keeps a frame without joints (an empty hull) visible to the evaluation.
     write_json(args.structure, {"method": method, "per_frame_parents": True, "joints": [],
                                 "frames": [int(f) for f in frames]})
@@ -159,7 +172,7 @@ def _run_kimimaro(args):
             log.warning("%s: frame %d gives no skeleton (empty hull?)", args.hulls, frame)
         results.append((pos, par))
     log.info("%s: %d frames, median %.3f s per frame", args.method, len(times), float(np.median(times)))
-    _peer_output(args, args.frames, results, args.method)
+    _peer_output(args, args.frames, results, args.method, rotation=_rotation(args))
 
 
 def run(args):

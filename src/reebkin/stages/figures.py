@@ -1,7 +1,9 @@
 """``reebkin figures``: the evaluation figures (paper Figs 6-8), an animation and a summary table.
 
 Methods are given in one order across ``--frames-tables``, ``--joints`` and
-``--structures`` (the method name is read from each frames table).
+``--structures`` (the method name is read from each frames table). Joint
+tables are in the studio's own axes (``--dataset``) and are turned into the
+internal ones to be drawn over the hulls, Y up.
 """
 
 import logging
@@ -12,6 +14,7 @@ import numpy as np
 from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
 from ..params import from_mapping
+from .silhouettes import add_studio_arguments, studio_of
 
 __all__ = ["add_arguments", "run"]
 
@@ -41,6 +44,7 @@ def add_arguments(parser):
     parser.add_argument("--structures-png", type=Path, default=None, help="Fig 6: structures over the hulls")
     parser.add_argument("--animation-gif", type=Path, default=None, help="animation of --animate")
     parser.add_argument("--summary-png", type=Path, default=None, help="summary table image")
+    add_studio_arguments(parser, required=False)
 
 
 def _read_tsv(path):
@@ -52,12 +56,14 @@ def _read_tsv(path):
         raise ReebkinError(f"{path}: file not found; run reebkin evaluate first")
 
 
-def _per_frame(frames, positions, parents, wanted, source):
+def _per_frame(frames, positions, parents, wanted, source, rotation):
+    """Positions (metres, internal axes) and parents of the `wanted` frames; `rotation` studio-to-internal."""
     index = {int(f): k for k, f in enumerate(frames)}
     absent = [f for f in wanted if f not in index]
     if absent:
         raise ReebkinError(f"{source}: lacks frame(s) {absent[:5]}; choose frames it has")
-    return [(positions[index[f]] / 1000.0, parents[index[f]]) for f in wanted]
+    return [((np.asarray(positions[index[f]], np.float64) / 1000.0) @ rotation.T, parents[index[f]])
+            for f in wanted]
 
 
 def run(args):
@@ -67,6 +73,8 @@ def run(args):
     from .evaluate import load_groundtruth, load_structure
 
     params = from_mapping(FiguresParams, args.params, where="config key 'figures'")
+    studio = studio_of(args)
+    rotation = np.eye(3) if studio is None else studio.axes.rotation
     tables = [_read_tsv(p) for p in args.frames_tables]
     methods = [str(t["method"].iloc[0]) if len(t) else p.name.split(".")[0]
                for t, p in zip(tables, args.frames_tables)]
@@ -95,19 +103,19 @@ def run(args):
         for f in shown:
             h = load_hull(args.hulls.format(frame=f"{f:06d}"))
             hulls.append((h.occupancy, h.origin, h.voxel_size))
-        structures = {m: _per_frame(v[0], v[1], v[2], shown, m) for m, v in loaded.items()}
+        structures = {m: _per_frame(v[0], v[1], v[2], shown, m, rotation) for m, v in loaded.items()}
         gt_shown = None
         if gt is not None:
             gt_shown = _per_frame(gt.frames, list(gt.positions), [gt.parents] * len(gt.frames), shown,
-                                  args.groundtruth)
+                                  args.groundtruth, rotation)
         plot_structures(args.structures_png, hulls, structures, frames=shown, groundtruth=gt_shown, params=params)
     if args.animation_gif is not None:
         if args.animate not in loaded or gt is None:
             raise ReebkinError(f"--animation-gif needs --animate naming one of {sorted(loaded)} and --groundtruth")
         have = set(int(g) for g in gt.frames)
         frames = [int(f) for f in loaded[args.animate][0] if int(f) in have]
-        structure = _per_frame(*loaded[args.animate][:3], frames, args.animate)
-        truth = _per_frame(gt.frames, list(gt.positions), [gt.parents] * len(gt.frames), frames, args.groundtruth)
+        structure = _per_frame(*loaded[args.animate][:3], frames, args.animate, rotation)
+        truth = _per_frame(gt.frames, list(gt.positions), [gt.parents] * len(gt.frames), frames, args.groundtruth, rotation)
         animate_structures(args.animation_gif, structure, truth, label=args.animate, params=params)
     if args.summary_png is not None:
         summaries = [_read_tsv(p) for p in args.summaries]

@@ -1,16 +1,27 @@
-"""``reebkin hull``: visual hull of frames by coarse-to-fine carving."""
+"""``reebkin hull``: visual hull of frames by coarse-to-fine carving.
+
+The studio's input form decides where the hull comes from: carved from the
+silhouettes (``videos`` and ``images`` after the silhouettes stage, given by
+``--silhouettes``; ``silhouettes`` read from the studio itself), read from
+the studio's occupancy grids (``volumes``, converted to the internal axes),
+or voxelised from its surface meshes at ``hull.voxel_mm`` (``meshes``: the
+hull only the baselines and figures read).
+"""
 
 import logging
 import time
 from pathlib import Path
 
 import cv2
+import numpy as np
 
-from ..camera import load_calibration
 from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
-from ..hull.carve import HullCarver, HullParams, save_hull
+from ..hull.carve import HullCarver, HullParams, VisualHull, save_hull
 from ..params import from_mapping
+from ..studio import load_cameras
+from ..studio.inputs import read_mask, read_mesh, read_volume, voxelise_mesh
+from .silhouettes import add_studio_arguments, studio_of
 
 __all__ = ["add_arguments", "run"]
 
@@ -19,25 +30,30 @@ log = logging.getLogger(__name__)
 
 def add_arguments(parser):
     """Register the command-line arguments."""
-    parser.add_argument("--dataset", required=True, type=Path, help="dataset directory (calibration.json)")
-    parser.add_argument("--silhouettes", required=True,
-                        help="silhouette path pattern with {camera} and {frame} (6 digits)")
+    add_studio_arguments(parser)
+    parser.add_argument("--silhouettes", default=None,
+                        help="silhouette path pattern with {camera} and {frame} (6 digits) of the "
+                             "silhouettes stage; not for studios bringing silhouettes, volumes or meshes")
     parser.add_argument("--frames", required=True, type=parse_frames, help="frame list, e.g. 0-9,12")
     parser.add_argument("--params", type=json_arg, default={}, help="JSON object of HullParams")
     parser.add_argument("--output", required=True, help="hull .npz path pattern with {frame}")
 
 
-def _read_masks(pattern, cameras, frame, policy):
+def _read_masks(pattern, cameras, frame, policy, studio=None):
     masks = {}
     for cam in cameras:
-        path = Path(pattern.format(frame=f"{frame:06d}", camera=cam.id))
+        if studio is not None:
+            path = studio.input_path(camera=cam.id, frame=frame)
+        else:
+            path = Path(pattern.format(frame=f"{frame:06d}", camera=cam.id))
         if not path.is_file():
             if policy == "error":
                 raise ReebkinError(f"{path}: frame {frame} has no silhouette of camera '{cam.id}'; run "
                                    "the silhouettes stage or set hull.missing_silhouette: skip_camera")
             masks[cam.id] = None
             continue
-        mask = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        mask = read_mask(studio, cam.id, frame) if studio is not None else cv2.imread(
+            str(path), cv2.IMREAD_GRAYSCALE)
         if mask is None:
             raise ReebkinError(f"{path}: frame {frame} camera '{cam.id}' silhouette is not an image; "
                                "re-run the silhouettes stage")
@@ -45,15 +61,46 @@ def _read_masks(pattern, cameras, frame, policy):
     return masks
 
 
+def _cropped(occupancy, origin, voxel_size):
+    """The hull file's form: cropped to the occupied voxels plus one empty voxel on every side."""
+    occupancy = np.asarray(occupancy, bool)
+    if not occupancy.any():
+        return VisualHull(np.zeros((1, 1, 1), bool), np.asarray(origin, np.float64), float(voxel_size))
+    idx = np.argwhere(occupancy)
+    lo, hi = idx.min(axis=0), idx.max(axis=0) + 1
+    box = occupancy[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    return VisualHull(np.pad(box, 1), np.asarray(origin, np.float64) + voxel_size * (lo - 1),
+                      float(voxel_size))
+
+
 def run(args):
-    """Carve each frame and write its hull .npz."""
+    """Carve (or read, or voxelise) each frame and write its hull .npz."""
     params = from_mapping(HullParams, args.params, where="config key 'hull'")
-    cameras = load_calibration(args.dataset / "calibration.json")
+    studio = studio_of(args)
+    if studio.input_form in ("volumes", "meshes"):
+        for frame in args.frames:
+            start = time.perf_counter()
+            if studio.input_form == "volumes":
+                hull = _cropped(*read_volume(studio, frame))
+            else:
+                vertices, faces = read_mesh(studio, frame)
+                occupancy, origin = voxelise_mesh(vertices, faces, params.voxel_mm / 1000.0)
+                hull = _cropped(occupancy, origin, params.voxel_mm / 1000.0)
+            save_hull(args.output.format(frame=f"{frame:06d}"), hull)
+            log.info("frame %d: %d voxels from the studio's %s, %.3f s", frame, int(hull.occupancy.sum()),
+                     studio.input_form, time.perf_counter() - start)
+        return
+    own = studio.input_form == "silhouettes"
+    if not own and args.silhouettes is None:
+        raise ReebkinError(f"{studio.manifest}: '{studio.input_form}' input is carved from the "
+                           "silhouettes stage's masks; pass --silhouettes")
+    cameras = load_cameras(studio)
     carver = HullCarver(cameras, params=params)
     log.info("hull grid %s of %.1f mm over %s m", carver.shape, params.voxel_mm, carver.bounds.round(3).tolist())
     for frame in args.frames:
         start = time.perf_counter()
-        masks = _read_masks(args.silhouettes, cameras, frame, params.missing_silhouette)
+        masks = _read_masks(args.silhouettes, cameras, frame, params.missing_silhouette,
+                            studio if own else None)
         hull = carver.carve(masks, frame=frame, method=params.method)
         save_hull(args.output.format(frame=f"{frame:06d}"), hull)
         log.info("frame %d: %d voxels, %.3f m^3, %.3f s", frame, int(hull.occupancy.sum()), hull.volume,

@@ -1,5 +1,11 @@
-"""``reebkin integrate``: one kinematic structure from the piecewise ones; joints and BVH (Sec 2.5)."""
+"""``reebkin integrate``: one kinematic structure from the piecewise ones; joints and BVH (Sec 2.5).
 
+The structure is found in the internal frame (Y up, metres); the joints
+table and the BVH are written in the studio's own axes (``--dataset``), the
+table in millimetres.
+"""
+
+import dataclasses
 import logging
 import time
 
@@ -10,6 +16,7 @@ from ..kin.integrate import (IntegrateParams, export_bvh, integrate_structures,
                              write_joints_table, write_structure_json)
 from ..params import from_mapping
 from .cluster import load_fit
+from .silhouettes import add_studio_arguments, studio_of
 
 __all__ = ["add_arguments", "run"]
 
@@ -30,8 +37,9 @@ def add_arguments(parser):
                         help="surface mesh PLY path pattern with {frame}; read only with "
                              "integrate.chain_missing_arm 'surface'")
     parser.add_argument("--frames", type=parse_frames, required=True, help="all frames, e.g. 0-79")
-    parser.add_argument("--fps", type=float, required=True,
-                        help="frame rate of the dataset, written to the BVH")
+    parser.add_argument("--fps", type=float, default=None,
+                        help="frame rate written to the BVH (default: the studio manifest's fps)")
+    add_studio_arguments(parser, required=False)
     parser.add_argument("--params", type=json_arg, default={}, help="JSON object of IntegrateParams")
     parser.add_argument("--structure", required=True, help="output kinematic_structure.json")
     parser.add_argument("--joints", required=True, help="output joints.parquet")
@@ -76,6 +84,11 @@ def run(args):
     """Integrate, then write the structure, the joint table and the BVH."""
     start = time.perf_counter()
     params = from_mapping(IntegrateParams, args.params, where="config key 'integrate'")
+    studio = studio_of(args)
+    if args.fps is None:
+        if studio is None:
+            raise ReebkinError("--fps or --dataset (whose manifest gives the fps) is needed")
+        args.fps = studio.fps
     if not args.fps > 0:
         raise ReebkinError(f"--fps {args.fps}: the frame rate must be positive (dataset.json fps)")
     if len(args.kin) != len(args.fits):
@@ -92,6 +105,10 @@ def run(args):
                 if params.method == "chains" and params.chain_missing_arm == "surface" else None)
     structure = integrate_structures(structures, fits, frames, params=params, graphs=graphs,
                                      surfaces=surfaces)
+    if studio is not None and not studio.axes.is_identity:
+        # Out in the studio's own axes: a rotation only (the table says mm, the BVH its unit_scale).
+        own = structure.positions @ studio.axes.rotation
+        structure = dataclasses.replace(structure, positions=own)
     fk_dev, trip = export_bvh(args.bvh, structure, fps=args.fps, order=params.bvh_order,
                               unit_scale=params.bvh_unit_scale)
     write_joints_table(args.joints, structure)

@@ -1,6 +1,5 @@
-"""``reebkin silhouettes``: background subtraction of one camera's video."""
+"""``reebkin silhouettes``: background subtraction of one camera's video or images."""
 
-import json
 import logging
 import time
 from pathlib import Path
@@ -8,66 +7,60 @@ from pathlib import Path
 import cv2
 
 from ..atomic import atomic_path
-from ..cli import json_arg
+from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
-from ..hull.silhouette import SilhouetteExtractor, SilhouetteParams, read_camera_frames, read_image
+from ..hull.silhouette import SilhouetteExtractor, SilhouetteParams, read_image
 from ..params import from_mapping
+from ..studio import load_studio
+from ..studio.inputs import read_camera_frames
 
-__all__ = ["add_arguments", "run", "load_dataset_info"]
+__all__ = ["add_arguments", "run", "add_studio_arguments", "studio_of"]
 
 log = logging.getLogger(__name__)
 
 
+def add_studio_arguments(parser, *, required=True):
+    """Register ``--dataset DIR`` and ``--studio-manifest FILE`` (how every stage names a studio)."""
+    parser.add_argument("--dataset", required=required, type=Path, default=None,
+                        help="studio or dataset directory (dataset.yaml or dataset.json)")
+    parser.add_argument("--studio-manifest", type=Path, default=None,
+                        help="the studio's manifest when it is kept outside the directory")
+
+
+def studio_of(args):
+    """The :class:`~reebkin.studio.Studio` that ``--dataset``/``--studio-manifest`` name, or None."""
+    if args.dataset is None and args.studio_manifest is None:
+        return None
+    return load_studio(args.dataset, manifest=args.studio_manifest)
+
+
 def add_arguments(parser):
     """Register the command-line arguments."""
-    parser.add_argument("--dataset", required=True, type=Path, help="dataset directory (with dataset.json)")
+    add_studio_arguments(parser)
     parser.add_argument("--camera", required=True, help="camera id, e.g. c00")
+    parser.add_argument("--frames", type=parse_frames, default=None,
+                        help="frames to extract, e.g. 0-9,12 (default: all of the manifest's)")
     parser.add_argument("--params", type=json_arg, default={}, help="JSON object of SilhouetteParams")
     parser.add_argument("--output", required=True,
                         help="mask path pattern with {frame} (6 digits) and optionally {camera}")
 
 
-def load_dataset_info(dataset):
-    """The parsed ``dataset.json`` of a dataset directory, with ``frames`` as ints.
-
-    Raises
-    ------
-    ReebkinError
-        When the file is missing, malformed or has no frame list.
-    """
-    path = Path(dataset) / "dataset.json"
-    try:
-        info = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ReebkinError(f"{path}: not found; give --dataset a dataset directory written by 'reebkin synth'")
-    except json.JSONDecodeError as exc:
-        raise ReebkinError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); fix the file")
-    frames = info.get("frames") if isinstance(info, dict) else None
-    if not isinstance(frames, list) or not frames:
-        raise ReebkinError(f"{path}: needs a non-empty 'frames' list of integers")
-    try:
-        info["frames"] = [int(f) for f in frames]
-    except (TypeError, ValueError):
-        raise ReebkinError(f"{path}: 'frames' must be integers")
-    return info
-
-
 def run(args):
-    """Write one 0/255 mask per frame of dataset.json for one camera."""
+    """Write one 0/255 mask per frame for one camera."""
     start = time.perf_counter()
     params = from_mapping(SilhouetteParams, args.params, where="config key 'silhouettes'")
-    info = load_dataset_info(args.dataset)
-    cameras = info.get("cameras")
-    if cameras is not None and args.camera not in cameras:
-        raise ReebkinError(f"{args.dataset / 'dataset.json'}: camera '{args.camera}' is not listed "
-                           f"(cameras: {cameras}); pass one of them to --camera")
-    background = read_image(args.dataset / "backgrounds" / f"{args.camera}.png",
+    studio = studio_of(args)
+    if args.camera not in studio.cameras:
+        raise ReebkinError(f"{studio.manifest}: camera '{args.camera}' is not listed "
+                           f"(cameras: {list(studio.cameras)}); pass one of them to --camera")
+    frames = list(studio.frames) if args.frames is None else args.frames
+    background = read_image(studio.background_path(args.camera),
                             what=f"background plate of camera '{args.camera}'")
     extractor = SilhouetteExtractor(background, params=params)
     n_empty = 0
-    for frame, image in read_camera_frames(args.dataset, args.camera, info["frames"]):
+    for frame, image in read_camera_frames(studio, args.camera, frames):
         if image.shape != background.shape:
-            raise ReebkinError(f"{args.dataset}: camera '{args.camera}' frame {frame} is "
+            raise ReebkinError(f"{studio.root}: camera '{args.camera}' frame {frame} is "
                                f"{image.shape[1]}x{image.shape[0]} but its background plate is "
                                f"{background.shape[1]}x{background.shape[0]}; re-shoot or resize the plate")
         mask = extractor.extract(image)
@@ -79,5 +72,5 @@ def run(args):
         with atomic_path(out) as tmp:
             if not cv2.imwrite(str(tmp), mask):
                 raise ReebkinError(f"{out}: cannot be written; check the output directory")
-    log.info("camera '%s': %d silhouettes written, %d empty, %.3f s", args.camera, len(info["frames"]), n_empty,
+    log.info("camera '%s': %d silhouettes written, %d empty, %.3f s", args.camera, len(frames), n_empty,
              time.perf_counter() - start)
