@@ -210,8 +210,10 @@ def _dataset(tmp_path, *, kind="images", n_video=None, frames=(3, 4, 5), video="
         for im in images[:n_video]:
             writer.write(im)
         writer.release()
+    # A video starts at frame 3 here: frame n is its frame index n - video_first_frame.
+    extra = {} if kind == "images" else {"video_first_frame": frames[0]}
     (ds / "dataset.json").write_text(json.dumps({"name": "t", "fps": 10, "frames": list(frames),
-                                                 "cameras": ["c00"]}))
+                                                 "cameras": ["c00"], **extra}))
     return ds, images, obj
 
 
@@ -233,13 +235,25 @@ def test_read_video(tmp_path, video, fourcc):
 
 def test_short_video_names_camera(tmp_path):
     ds, _, _ = _dataset(tmp_path, kind="video", n_video=2)
-    with pytest.raises(ReebkinError, match="camera 'c00' video has only 2 frames.*lists 3"):
+    with pytest.raises(ReebkinError, match="camera 'c00' video has only 2 frames but frame 5 is its frame 2"):
         list(read_camera_frames(ds, "c00", [3, 4, 5]))
 
 
 def test_no_source_names_camera(tmp_path):
+    ds, _, _ = _dataset(tmp_path)
     with pytest.raises(ReebkinError, match="camera 'c09'"):
-        list(read_camera_frames(tmp_path, "c09", [0]))
+        list(read_camera_frames(ds, "c09", [0]))
+
+
+def test_video_frames_are_addressed_by_number(tmp_path):
+    """Frames 4 and 5 of a video from frame 3 are its 2nd and 3rd images, whatever the list holds."""
+    ds, images, _ = _dataset(tmp_path, kind="video", n_video=3, video="c00.avi", fourcc="MJPG")
+    whole = dict(read_camera_frames(ds, "c00", [3, 4, 5]))
+    part = dict(read_camera_frames(ds, "c00", [4, 5]))
+    assert sorted(part) == [4, 5]
+    for f in (4, 5):
+        np.testing.assert_array_equal(part[f], whole[f])
+    assert np.abs(part[4].astype(int) - whole[3].astype(int)).mean() > 1.0
 
 
 def test_cli_silhouettes(tmp_path, caplog):

@@ -457,14 +457,17 @@ def _pattern(where, key, pattern, n_cameras):
         raise ReebkinError(f"{where}: '{key}' must be a path pattern (a string)")
     try:
         fields = _fields(pattern)
-        pattern.format(camera="c", frame=0)
-    except (ValueError, KeyError, IndexError) as exc:
-        raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} is not a format pattern over "
-                           f"{{camera}} and {{frame}} ({exc})")
+    except ValueError as exc:
+        raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} is not a format pattern ({exc})")
     extra = sorted(fields - {"camera", "frame"})
     if extra:
         raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} uses {extra}; only {{camera}} and "
                            "{frame} are filled in")
+    try:
+        pattern.format(camera="c", frame=0)
+    except (ValueError, KeyError, IndexError) as exc:
+        raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} is not a format pattern over "
+                           f"{{camera}} and {{frame}} ({exc})")
     need, forbid = _NEEDS[key]
     if n_cameras == 1:
         need = need - {"camera"}
