@@ -160,10 +160,11 @@ def test_input_form_patterns(tmp_path, form, pattern, message):
 
 
 def test_volumes_and_meshes_need_no_calibration(tmp_path):
-    doc = {k: v for k, v in BASE.items() if k not in ("silhouettes", "calibration")}
+    doc = {k: v for k, v in BASE.items() if k not in ("silhouettes", "calibration", "cameras")}
     _write(tmp_path, {**doc, "volumes": "vol/{frame:06d}.npz"})
     s = load_studio(tmp_path)
     assert s.calibration is None and not s.needs_cameras and s.calibration_files() == []
+    assert s.cameras == ()
     assert s.input_files() == [tmp_path / "vol" / f"{f:06d}.npz" for f in (240, 241, 243)]
 
 

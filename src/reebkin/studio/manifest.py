@@ -107,6 +107,7 @@ class Studio:
     frames : tuple of int
         The studio's own frame numbers, increasing (gaps allowed).
     cameras : tuple of str
+        Empty only for a ``volumes`` or ``meshes`` studio without cameras.
     axes : Axes
         The studio's up axis and unit.
     calibration : CalibrationSource or None
@@ -363,7 +364,8 @@ def _build(root, manifest, doc):
     if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not math.isfinite(fps) or fps <= 0:
         raise ReebkinError(f"{where}: 'fps' must be a positive number (frames per second), got {fps!r}")
     frames = _frames(where, doc.get("frames"))
-    cameras = _cameras(where, doc.get("cameras"))
+    geometry = any(k in doc for k in ("volumes", "meshes"))
+    cameras = _cameras(where, doc.get("cameras", [] if geometry else None), optional=geometry)
     up = doc.get("up", "y")
     if up not in UP_AXES:
         raise ReebkinError(f"{where}: 'up' is {up!r}; allowed: {list(UP_AXES)}")
@@ -434,7 +436,9 @@ def _frames(where, frames):
     return tuple(frames)
 
 
-def _cameras(where, cameras):
+def _cameras(where, cameras, *, optional=False):
+    if optional and cameras == []:
+        return ()
     if not isinstance(cameras, list) or not cameras:
         raise ReebkinError(f"{where}: 'cameras' must be a non-empty list of camera ids")
     ids = []

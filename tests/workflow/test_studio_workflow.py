@@ -1,0 +1,241 @@
+"""Users' own studios through the workflow: every input form and calibration format, frame gaps
+and subsets, reruns on edited inputs, kills, determinism.
+
+One synthetic reference run (6 frames, 6 cameras at 160x120, 40 mm voxels) is re-expressed as
+studios in other layouts and world frames (``_studios``); running them must reproduce the
+reference once the axes are converted back (round trips).
+"""
+
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from reebkin.hull.carve import load_hull
+from reebkin.mesh import read_ply
+from reebkin.studio import Axes
+
+import _studios as st
+
+pytestmark = pytest.mark.slow
+
+STUDIO = "st"
+
+
+@pytest.fixture(scope="module")
+def ref(tmp_path_factory):
+    work = st.run(tmp_path_factory.mktemp("reference"), st.TINY["datasets"])
+    return st.Reference(work)
+
+
+def _studio_entry(path, **extra):
+    return {STUDIO: {"kind": "studio", "path": str(path), **extra}}
+
+
+def _edist(work, dataset=STUDIO):
+    table = pd.read_csv(work / "results" / "eval" / dataset / "reebkin.frames.tsv", sep="\t")
+    return table["frame"].to_numpy(), table["edist_mm"].to_numpy()
+
+
+def _joints(work, dataset=STUDIO):
+    return pd.read_parquet(work / "results" / dataset / "joints.parquet")
+
+
+def _internal(table, axes):
+    return axes.from_studio_mm(table[["x_mm", "y_mm", "z_mm"]].to_numpy()) * 1000.0
+
+
+def _jobs(stdout):
+    """Job counts of a dry run's job-stats table."""
+    counts, rows = {}, False
+    for line in stdout.splitlines():
+        if line.startswith("job ") and "count" in line:
+            rows = True
+            continue
+        if rows:
+            parts = line.split()
+            if len(parts) == 2 and parts[1].isdigit():
+                counts[parts[0]] = int(parts[1])
+            elif counts:
+                break
+    return counts
+
+
+@pytest.fixture(scope="module")
+def zup(ref, tmp_path_factory):
+    """The reference's masks, P-matrix calibration, Z up in centimetres, run whole."""
+    base = tmp_path_factory.mktemp("zup")
+    studio = st.pmatrix_studio(ref, base / "studio", {f: f for f in ref.frames})
+    return st.run(base / "work", _studio_entry(studio)), studio
+
+
+def test_pmatrix_zup_studio_round_trip(ref, zup):
+    """Joints come out in the studio's axes (Z up, mm) and equal the reference's converted back."""
+    work, _ = zup
+    got, want = _joints(work), ref.joints()
+    assert list(got["frame"]) == list(want["frame"]) and list(got["joint"]) == list(want["joint"])
+    np.testing.assert_allclose(_internal(got, st.ZUP), want[["x_mm", "y_mm", "z_mm"]].to_numpy(), atol=1e-3)
+    # The Z-up table's third column is the reference's height.
+    np.testing.assert_allclose(got["z_mm"].to_numpy(), want["y_mm"].to_numpy(), atol=1e-3)
+    np.testing.assert_allclose(_edist(work)[1], _edist(ref.work, st.DATASET)[1], atol=1e-3)
+    for f in ref.frames:
+        a = load_hull(work / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz")
+        np.testing.assert_array_equal(a.occupancy, ref.hull(f).occupancy)
+    baseline = pd.read_parquet(work / "results" / "baselines" / STUDIO / "cylinder.joints.parquet")
+    ref_baseline = pd.read_parquet(ref.work / "results" / "baselines" / st.DATASET / "cylinder.joints.parquet")
+    np.testing.assert_allclose(_internal(baseline, st.ZUP), ref_baseline[["x_mm", "y_mm", "z_mm"]].to_numpy(),
+                               atol=1e-3)
+    assert (work / "results" / STUDIO / "skeleton.bvh").read_text().startswith("HIERARCHY")
+
+
+def test_editing_a_mask_in_place_reruns_exactly_its_chunk(zup):
+    work, studio = zup
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and "Nothing to be done" in res.stdout + res.stderr, res.stdout[-2000:]
+    mask = studio / "c02" / "4.png"
+    image = np.asarray(__import__("cv2").imread(str(mask), 0))
+    image[:5, :5] = 255 - image[:5, :5]
+    __import__("cv2").imwrite(str(mask), image)
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0, res.stderr[-2000:]
+    jobs = _jobs(res.stdout)
+    # Frame 4 is in chunk 000003-000005: its hull, mesh and Reeb graph, then what reads all frames.
+    assert jobs["hull"] == jobs["mesh"] == jobs["reeb"] == 1, jobs
+    assert "results/hull/st/000003-000005.hull.tsv" in res.stdout
+    assert "000000-000002.hull.tsv" not in res.stdout.split("Job stats")[0] or \
+        "output: results/hull/st/000000-000002" not in res.stdout
+    assert "silhouettes" not in jobs and "synth" not in jobs
+
+
+def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(zup, tmp_path):
+    work, studio = zup
+    calibration = studio / "c00" / "cam_par.txt"
+    calibration.write_text(calibration.read_text())
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and _jobs(res.stdout)["hull"] == 2
+    moved = tmp_path / "1.png"
+    (studio / "c05" / "1.png").rename(moved)
+    try:
+        res = st.snakemake(work, "-n")
+        assert res.returncode != 0
+        assert "c05/1.png" in res.stdout + res.stderr
+    finally:
+        moved.rename(studio / "c05" / "1.png")
+
+
+@pytest.fixture(scope="module")
+def gapped(ref, tmp_path_factory):
+    """Frames 0, 1, 2, 4, 5 under their own numbers (a gap at 3), and renumbered 0-4."""
+    base = tmp_path_factory.mktemp("gaps")
+    keep = [0, 1, 2, 4, 5]
+    gap = st.pmatrix_studio(ref, base / "gap", {f: f for f in keep})
+    flat = st.pmatrix_studio(ref, base / "flat", {f: i for i, f in enumerate(keep)})
+    return (st.run(base / "work_gap", _studio_entry(gap)), st.run(base / "work_flat", _studio_entry(flat)),
+            base, gap)
+
+
+def test_frame_gaps_work_end_to_end(gapped):
+    work_gap, work_flat, _, _ = gapped
+    frames, edist = _edist(work_gap)
+    flat_frames, flat_edist = _edist(work_flat)
+    assert frames.tolist() == [0, 1, 2, 4, 5] and flat_frames.tolist() == [0, 1, 2, 3, 4]
+    np.testing.assert_allclose(edist, flat_edist, atol=1e-6)
+    a, b = _joints(work_gap), _joints(work_flat)
+    assert sorted(a["frame"].unique()) == [0, 1, 2, 4, 5]
+    np.testing.assert_allclose(a[["x_mm", "y_mm", "z_mm"]], b[["x_mm", "y_mm", "z_mm"]], atol=1e-6)
+
+
+def test_same_config_twice_gives_byte_identical_tables(gapped):
+    work_gap, _, base, gap = gapped
+    again = st.run(base / "work_gap_again", _studio_entry(gap))
+    for rel in (f"results/{STUDIO}/joints.parquet", f"results/{STUDIO}/skeleton.bvh",
+                f"results/{STUDIO}/kinematic_structure.json", f"results/eval/{STUDIO}/reebkin.frames.tsv",
+                f"results/eval/{STUDIO}/cylinder.summary.tsv", f"results/select/{STUDIO}/intervals.tsv"):
+        assert (again / rel).read_bytes() == (work_gap / rel).read_bytes(), rel
+
+
+def test_killed_run_resumes_to_the_same_tables(gapped):
+    _, work_flat, base, _ = gapped
+    studio = base / "flat"
+    work = st.workdir(base / "work_killed", _studio_entry(studio))
+    proc = subprocess.Popen([st.SNAKEMAKE, "-s", str(st.ROOT / "Snakefile"), "--cores", "2"], cwd=work,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    marker = work / "results" / "reeb" / STUDIO / "000000-000002.reeb.tsv"
+    deadline = time.time() + 600
+    while not marker.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (work / "results" / STUDIO / "joints.parquet").exists()
+    res = st.snakemake(work, "--rerun-incomplete")
+    assert res.returncode == 0, res.stderr[-3000:]
+    for rel in (f"results/{STUDIO}/joints.parquet", f"results/eval/{STUDIO}/reebkin.frames.tsv"):
+        assert (work / rel).read_bytes() == (work_flat / rel).read_bytes(), rel
+
+
+def test_start_and_max_frames_address_the_video(ref, tmp_path):
+    """A studio listing frames 2-5 of a whole video reads video frames 2-5 (not 0-3)."""
+    legacy = st.legacy_copy(ref, tmp_path / "legacy")
+    work = st.run(tmp_path / "work_sub", _studio_entry(legacy, start=2, max_frames=4))
+    masks = st.pmatrix_studio(ref, tmp_path / "masks", {f: f for f in (2, 3, 4, 5)}, axes=Axes())
+    work_masks = st.run(tmp_path / "work_masks", _studio_entry(masks))
+    frames, edist = _edist(work)
+    assert frames.tolist() == [2, 3, 4, 5]
+    np.testing.assert_allclose(edist, _edist(work_masks)[1], atol=1e-6)
+    for f in (2, 3, 4, 5):
+        a = work / "results" / "silhouettes" / STUDIO / "c01" / f"{f:06d}.png"
+        assert a.read_bytes() == ref.mask("c01", f).read_bytes()
+
+
+@pytest.mark.parametrize("build", ["panoptic_images", "opencv_videos"])
+def test_image_and_video_studios_carve_the_reference_hull(ref, tmp_path, build):
+    studio = getattr(st, f"{build}_studio")(ref, tmp_path / "studio")
+    work = st.run(tmp_path / "work", _studio_entry(studio), f"results/hull/{STUDIO}/000000-000002.hull.tsv")
+    for f in (0, 1, 2):
+        got = load_hull(work / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz")
+        want = ref.hull(f)
+        np.testing.assert_array_equal(got.occupancy, want.occupancy)
+        np.testing.assert_allclose(got.origin, want.origin, atol=1e-9)
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".mat"])
+def test_volume_studio_enters_at_the_mesh_stage(ref, tmp_path, suffix):
+    studio = st.volumes_studio(ref, tmp_path / "studio", suffix=suffix)
+    work = st.workdir(tmp_path / "work", _studio_entry(studio))
+    dry = st.snakemake(work, "-n", f"results/mesh/{STUDIO}/000000-000002.mesh.tsv")
+    assert dry.returncode == 0 and "silhouettes" not in _jobs(dry.stdout), dry.stdout[-2000:]
+    res = st.snakemake(work, f"results/mesh/{STUDIO}/000000-000002.mesh.tsv")
+    assert res.returncode == 0, res.stderr[-3000:]
+    for f in (0, 1, 2):
+        got = load_hull(work / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz")
+        want = ref.hull(f)
+        np.testing.assert_array_equal(got.occupancy, want.occupancy)
+        np.testing.assert_allclose(got.origin, want.origin, atol=1e-9)
+        v, faces = read_ply(work / "results" / "mesh" / STUDIO / f"{f:06d}.mesh.ply")
+        rv, rfaces = ref.mesh(f)
+        np.testing.assert_array_equal(faces, rfaces)
+        np.testing.assert_allclose(v, rv, atol=1e-9)
+
+
+@pytest.mark.parametrize("suffix", [".ply", ".obj"])
+def test_mesh_studio_enters_at_the_reeb_stage(ref, tmp_path, suffix):
+    studio = st.meshes_studio(ref, tmp_path / "studio", suffix=suffix)
+    work = st.workdir(tmp_path / "work", _studio_entry(studio))
+    target = f"results/reeb/{STUDIO}/000000-000002.reeb.tsv"
+    dry = st.snakemake(work, "-n", target)
+    jobs = _jobs(dry.stdout)
+    assert dry.returncode == 0 and "hull" not in jobs and "silhouettes" not in jobs, dry.stdout[-2000:]
+    res = st.snakemake(work, target, f"results/hull/{STUDIO}/000000-000002.hull.tsv")
+    assert res.returncode == 0, res.stderr[-3000:]
+    for f in (0, 1, 2):
+        v, faces = read_ply(work / "results" / "mesh" / STUDIO / f"{f:06d}.mesh.ply")
+        rv, rfaces = ref.mesh(f)
+        assert len(faces) == len(rfaces)
+        np.testing.assert_allclose(np.sort(v, axis=0), np.sort(rv, axis=0), atol=1e-5)
+        # The voxelised mesh (the baselines' hull) covers the reference hull's voxels.
+        hull, want = load_hull(work / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz"), ref.hull(f)
+        assert abs(hull.volume - want.volume) < 0.35 * want.volume
