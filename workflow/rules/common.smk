@@ -179,13 +179,15 @@ def get_mesh_source_args(wildcards):
     """Params function: what the mesh stage reads: the hull pattern, or the studio's meshes."""
     if get_studio(wildcards.dataset).input_form == "meshes":
         return get_studio_args(wildcards)
-    return "--input " + shlex.quote(f"results/hull/{wildcards.dataset}/{{frame}}.hull.npz")
+    pattern = f"results/hull/{wildcards.dataset}/{{frame}}.hull.npz"
+    return f"--input {shlex.quote(pattern)}"
 
 
 def get_silhouettes_pattern_args(wildcards):
     """Params function: --silhouettes PATTERN when the hull is carved from the silhouettes stage's masks."""
     if get_studio(wildcards.dataset).input_form in ("videos", "images"):
-        return "--silhouettes " + shlex.quote(f"results/silhouettes/{wildcards.dataset}/{{camera}}/{{frame}}.png")
+        pattern = f"results/silhouettes/{wildcards.dataset}/{{camera}}/{{frame}}.png"
+        return f"--silhouettes {shlex.quote(pattern)}"
     return ""
 
 
