@@ -15,6 +15,7 @@ report: "workflow/report/workflow.rst"
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/synth.smk"
+include: "workflow/rules/check.smk"
 include: "workflow/rules/shape.smk"
 include: "workflow/rules/kinematics.smk"
 include: "workflow/rules/evaluate.smk"

@@ -78,6 +78,10 @@ def test_input_points_not_modified():
     (lambda c: c.update(t=["a", 0, 0]), "not numeric"),
     (lambda c: c.update(width=0), "positive integer 'width'"),
     (lambda c: c.update(R=[[2, 0, 0], [0, 1, 0], [0, 0, 1]]), "not a rotation"),
+    (lambda c: c.update(R=[[1, 0.2, 0], [0, 1, 0], [0, 0, 1]]), r"not a rotation \(\|R\^T R - I\| = 0.2: sheared"),
+    (lambda c: c.update(R=[[1, 0, 0], [0, 1, 0], [0, 0, -1]]), r"not a rotation \(det -1"),
+    (lambda c: c["K"][0].__setitem__(0, 0.0), "fx = 0, fy = .*set positive focal lengths"),
+    (lambda c: c["K"][1].__setitem__(1, -5.0), "fy = -5; set positive"),
 ])
 def test_malformed_camera_names_file_and_camera(tmp_path, mutate, message):
     save_calibration(tmp_path / "cal.json", (_camera(),))

@@ -23,7 +23,13 @@ import numpy as np
 from .atomic import write_json
 from .errors import ReebkinError
 
-__all__ = ["Camera", "project", "camera_center", "load_calibration", "save_calibration"]
+__all__ = ["Camera", "project", "camera_center", "load_calibration", "save_calibration", "ROTATION_TOL",
+           "FOCAL_MIN"]
+
+# Largest entry of |R^T R - I| of a rotation (a sheared or scaled R has det 1 but fails this).
+ROTATION_TOL = 1e-6
+# Focal lengths (pixels) at or below this are not a camera.
+FOCAL_MIN = 0.0
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -175,6 +181,15 @@ def _camera_from_entry(path, cid, entry):
     for key in ("width", "height"):
         if not isinstance(entry.get(key), int) or entry[key] <= 0:
             raise ReebkinError(f"{path}: camera '{cid}' needs a positive integer '{key}'")
-    if abs(np.linalg.det(arrays["R"]) - 1.0) > 1e-6:
-        raise ReebkinError(f"{path}: camera '{cid}' R is not a rotation (det != 1); fix the calibration")
+    R, K = arrays["R"], arrays["K"]
+    off = float(np.abs(R.T @ R - np.eye(3)).max())
+    if off > ROTATION_TOL:
+        raise ReebkinError(f"{path}: camera '{cid}' R is not a rotation (|R^T R - I| = {off:.2g}: sheared or "
+                           "scaled); give a rotation matrix (re-orthonormalise R, e.g. by its SVD)")
+    if np.linalg.det(R) < 0:
+        raise ReebkinError(f"{path}: camera '{cid}' R is not a rotation (det -1: a reflection); flip the sign "
+                           "of one axis consistently in R and t")
+    if not (K[0, 0] > FOCAL_MIN and K[1, 1] > FOCAL_MIN):
+        raise ReebkinError(f"{path}: camera '{cid}' K has focal lengths fx = {K[0, 0]:g}, fy = {K[1, 1]:g}; "
+                           "set positive focal lengths in pixels")
     return Camera(cid, entry["width"], entry["height"], **arrays)

@@ -19,6 +19,7 @@ __all__ = ["main", "parse_frames", "json_arg", "write_manifest"]
 
 # name -> (module, one-line help). Modules are imported lazily.
 _COMMANDS = {
+    "check": ("reebkin.stages.check", "check a studio or dataset directory before a run (exit 2 on errors)"),
     "synth": ("reebkin.stages.synth", "synthesise a dataset (mocap -> CG body -> 15 rendered videos)"),
     "silhouettes": ("reebkin.stages.silhouettes", "background subtraction of one camera's video"),
     "hull": ("reebkin.stages.hull", "visual hull of frames by coarse-to-fine carving"),
@@ -81,8 +82,10 @@ def _build_parser(argv):
         if name == wanted:
             modules[name] = importlib.import_module(modname)
             modules[name].add_arguments(p)
-            p.add_argument("--manifest", help="after success, write a TSV listing the per-frame "
-                           "files written (what a Snakemake rule declares as its output)")
+            # A stage may own --manifest for another meaning (check: the studio's manifest file).
+            if "--manifest" not in p._option_string_actions:
+                p.add_argument("--manifest", help="after success, write a TSV listing the per-frame "
+                               "files written (what a Snakemake rule declares as its output)")
     return parser, modules
 
 

@@ -4,7 +4,8 @@
 
 rule silhouettes:
     input:
-        lambda wildcards: get_dataset_dir(wildcards.dataset),
+        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        checked="results/check/{dataset}/check.tsv",
     output:
         "results/silhouettes/{dataset}/{camera}.silhouettes.tsv",
     log:
@@ -17,13 +18,14 @@ rule silhouettes:
         pattern=lambda wildcards: f"results/silhouettes/{wildcards.dataset}/{wildcards.camera}/{{frame}}.png",
         cfg=get_cli_params("silhouettes"),
     shell:
-        "reebkin silhouettes --dataset {input:q} --camera {wildcards.camera:q} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
+        "reebkin silhouettes --dataset {input.dataset:q} --camera {wildcards.camera:q} --params {params.cfg:q} --output {params.pattern:q} --manifest {output:q} 2> {log:q}"
 
 
 rule hull:
     input:
         dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
         silhouettes=get_silhouette_inputs,
+        checked="results/check/{dataset}/check.tsv",
     output:
         "results/hull/{dataset}/{chunk}.hull.tsv",
     log:
