@@ -15,6 +15,7 @@ CENTRE = np.array([0.0, 1.0, 0.0])
 RADIUS = 0.3
 WIDTH, HEIGHT, FOCAL = 160, 120, 150.0
 FRAMES = [10, 11, 13]           # a gap on purpose: gaps are allowed
+VIDEO_FRAMES = [0, 1, 2]
 CAMERAS = ["c00", "c01", "c02", "c03"]
 
 
@@ -59,7 +60,9 @@ def make_studio(root, *, layout="yaml"):
     cams = cameras()
     save_calibration(root / "calibration.json", cams)
     if layout in ("legacy", "videos"):
-        (root / "dataset.json").write_text(json.dumps({"name": "tiny", "fps": 25.0, "frames": FRAMES,
+        # A video holds consecutive frames from frame 0 on (video frame i is frame i).
+        frames = VIDEO_FRAMES if layout == "videos" else FRAMES
+        (root / "dataset.json").write_text(json.dumps({"name": "tiny", "fps": 25.0, "frames": frames,
                                                        "cameras": CAMERAS, "source": {"kind": "test"}}))
     if layout == "legacy":
         for cam in cams:
@@ -73,7 +76,7 @@ def make_studio(root, *, layout="yaml"):
         for cam in cams:
             background = np.full((HEIGHT, WIDTH, 3), 40, np.uint8)
             cv2.imwrite(str(root / "backgrounds" / f"{cam.id}.png"), background)
-            write_video(root / "videos" / f"{cam.id}.avi", cam, len(FRAMES))
+            write_video(root / "videos" / f"{cam.id}.avi", cam, len(VIDEO_FRAMES))
         return root / "dataset.json"
     manifest = {"fps": 25, "frames": FRAMES, "cameras": CAMERAS, "up": "y", "unit": 1.0,
                 "calibration": {"format": "opencv", "path": "calibration.json"}}

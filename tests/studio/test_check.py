@@ -12,8 +12,10 @@ import yaml
 from _tiny_studio import CAMERAS, FRAMES, HEIGHT, WIDTH, cameras, look_at, make_studio, write_video
 from reebkin.camera import Camera
 from reebkin.cli import main
-from reebkin.studio.check import (Problem, check_camera, check_camera_sets, check_mask, check_studio,
-                                  check_views, format_table)
+from reebkin.studio.camera_checks import check_camera, check_camera_sets, check_views
+from reebkin.studio.check import check_studio
+from reebkin.studio.file_checks import check_mask
+from reebkin.studio.problem import Problem, format_table
 
 SHARED = Path(__file__).resolve().parents[2] / ".." / "shared"
 CHILD_ROPE = SHARED / "data" / "real" / "child_rope"
@@ -125,14 +127,15 @@ YAML_CASES = [
     ("unknown up axis", lambda r: _set_yaml(r, up="w"), "error", "", None, "dataset.yaml", "'up' is 'w'"),
     ("unit not positive", lambda r: _set_yaml(r, unit=-1), "error", "", None, "dataset.yaml", "'unit' is -1"),
     ("no calibration key", lambda r: _set_yaml(r, calibration=None), "error", "", None, "dataset.yaml",
-     "no 'calibration' key"),
+     "no 'calibration'"),
     ("unknown calibration format", lambda r: _set_yaml(r, calibration={"format": "colmap", "path": "c.txt"}),
      "error", "", None, "dataset.yaml", "'calibration.format' is 'colmap'"),
     ("no calibration path", lambda r: _set_yaml(r, calibration={"format": "opencv"}), "error", "", None,
-     "dataset.yaml", "no 'calibration.path'"),
+     "dataset.yaml", "'calibration' must be {format: ..., path: ...}"),
     ("bad pattern field", lambda r: _set_yaml(r, silhouettes="{cam}/{frame}.png"), "error", "", None,
-     "dataset.yaml", "has fields"),
-    ("no input", lambda r: _set_yaml(r, silhouettes=None), "error", "", None, "dataset.yaml", "no input"),
+     "dataset.yaml", "is not a format pattern over {camera} and {frame}"),
+    ("no input", lambda r: _set_yaml(r, silhouettes=None), "error", "", None, "dataset.yaml",
+     "give exactly one input"),
     ("calibration missing", lambda r: (r / "calibration.json").unlink(), "error", "", None, "calibration.json",
      "not found"),
     ("calibration not JSON", lambda r: (r / "calibration.json").write_text("{cameras: "), "error", "", None,
@@ -240,9 +243,9 @@ LEGACY_CASES = [
 
 VIDEO_CASES = [
     ("video missing", lambda r: (r / "videos" / "c01.avi").unlink(), "error", "c01", None, "c01.avi", "not found"),
-    ("video too short", lambda r: write_video(r / "videos" / "c02.avi", cameras()[2], 2), "error", "c02", 13,
-     "c02.avi", "2 frames"),
-    ("video truncated", lambda r: _truncate(r / "videos" / "c03.avi", 0.5), "error", "c03", 11, "c03.avi",
+    ("video too short", lambda r: write_video(r / "videos" / "c02.avi", cameras()[2], 2), "error", "c02", 2,
+     "c02.avi", "video has 2 frames but the manifest needs 3"),
+    ("video truncated", lambda r: _truncate(r / "videos" / "c03.avi", 0.5), "error", "c03", 1, "c03.avi",
      "holds only 1 readable frames"),
     ("video counts differ", lambda r: write_video(r / "videos" / "c02.avi", cameras()[2], 5), "warning", "c02",
      None, "c02.avi", "video has 5 frames, most cameras' have 3"),
@@ -331,7 +334,10 @@ def test_camera_sets_compare_both_ways():
 
 @pytest.mark.parametrize("mask, messages", [
     (None, ["cannot be read as an image"]),
-    (np.zeros((120, 160, 3), np.uint8), ["mask has shape (120, 160, 3), not one channel"]),
+    (np.zeros((120, 160, 3), np.uint8), ["the mask is empty"]),
+    (np.dstack([np.zeros((120, 160), np.uint8)] * 2 + [np.full((120, 160), 255, np.uint8)]),
+     ["the mask is all white (the subject fills the view, or the mask is inverted)"]),
+    (np.zeros((120,), np.uint8), ["mask has shape (120,), not an image"]),
     (np.zeros((120, 160), np.uint8), ["the mask is empty"]),
     (np.full((120, 160), 255, np.uint8), ["the mask is all white (the subject fills the view, or the mask is "
                                           "inverted)"]),

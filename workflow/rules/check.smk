@@ -1,10 +1,10 @@
-# Pre-flight check of a dataset's directory (after synthesis for a synthetic one): the first
+# Pre-flight check of a dataset's directory (after synthesis, for a synthetic one): the first
 # stage rules take its report as input, so nothing runs on a studio that cannot succeed.
 
 
 rule check:
     input:
-        lambda wildcards: get_dataset_dir(wildcards.dataset),
+        get_check_inputs,
     output:
         "results/check/{dataset}/check.tsv",
     log:
@@ -14,6 +14,8 @@ rule check:
     benchmark:
         "results/benchmarks/check/{dataset}.tsv"
     params:
+        studio=get_studio_args,
+        frames=get_all_frames,
         hull=get_cli_params("hull"),
     shell:
-        "reebkin check {input:q} --hull {params.hull:q} --report {output:q} 2> {log:q}"
+        "reebkin check {params.studio} --frames {params.frames} --hull {params.hull:q} --report {output:q} 2> {log:q}"

@@ -11,9 +11,10 @@ import time
 from pathlib import Path
 
 from ..atomic import write_text
-from ..cli import json_arg
+from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
-from ..studio.check import check_studio, format_table
+from ..studio.check import check_studio
+from ..studio.problem import format_table
 
 __all__ = ["add_arguments", "run"]
 
@@ -22,9 +23,12 @@ log = logging.getLogger(__name__)
 
 def add_arguments(parser):
     """Register the command-line arguments."""
-    parser.add_argument("directory", type=Path, help="studio or dataset directory")
-    parser.add_argument("--manifest", dest="studio_manifest", type=Path, default=None,
+    parser.add_argument("directory", type=Path, nargs="?", help="studio or dataset directory")
+    parser.add_argument("--dataset", type=Path, default=None, help="the directory, as the stages name it")
+    parser.add_argument("--manifest", "--studio-manifest", dest="studio_manifest", type=Path, default=None,
                         help="manifest file (default DIR/dataset.yaml, else DIR/dataset.json)")
+    parser.add_argument("--frames", type=parse_frames, default=None,
+                        help="check only these frames of the manifest, e.g. 0-9,12 (default all)")
     parser.add_argument("--hull", type=json_arg, default={},
                         help="JSON object of the config section 'hull' (bounds, missing_silhouette)")
     parser.add_argument("--report", type=Path, default=None,
@@ -34,9 +38,14 @@ def add_arguments(parser):
 def run(args):
     """Check the directory; raise a one-line ReebkinError naming the first error."""
     start = time.perf_counter()
+    directory = args.directory or args.dataset
+    if directory is None:
+        raise ReebkinError("reebkin check: no directory; give the studio's directory, e.g. reebkin check DIR")
+    args.directory = directory
     bounds = args.hull.get("bounds")
     empty_is_error = args.hull.get("missing_silhouette", "error") == "error"
-    problems = check_studio(args.directory, manifest=args.studio_manifest, bounds=bounds, empty_is_error=empty_is_error)
+    problems = check_studio(directory, manifest=args.studio_manifest, frames=args.frames, bounds=bounds,
+                            empty_is_error=empty_is_error)
     errors = [p for p in problems if p.severity == "error"]
     for p in problems:
         (log.error if p.severity == "error" else log.warning)("%s", p.line())
