@@ -369,6 +369,6 @@ def get_check_inputs(wildcards):
     inputs = get_manifest_input(wildcards)
     if is_studio(wildcards.dataset):
         studio = get_studio(wildcards.dataset)
-        files = studio.calibration_files() + studio.input_files()
-        inputs += [str(p) for p in files if p.is_file()]
+        files = [*studio.calibration_files(), *studio.input_files()]
+        inputs.extend(str(p) for p in files if p.is_file())
     return inputs
