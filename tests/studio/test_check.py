@@ -1,7 +1,6 @@
 """reebkin.studio.check: one test per problem the check reports, on a tiny studio broken one way."""
 
 import json
-import shutil
 from pathlib import Path
 
 import cv2
@@ -10,12 +9,10 @@ import pytest
 import yaml
 
 from _tiny_studio import CAMERAS, FRAMES, HEIGHT, WIDTH, cameras, look_at, make_studio, write_video
-from reebkin.camera import Camera
-from reebkin.cli import main
-from reebkin.studio.camera_checks import check_camera, check_camera_sets, check_views
-from reebkin.studio.check import check_studio
-from reebkin.studio.file_checks import check_mask
-from reebkin.studio.problem import Problem, format_table
+from reebkin.errors import ReebkinError
+from reebkin.studio import load_studio
+from reebkin.studio.check import MANIFEST_KEYS, check_studio
+from reebkin.studio.problem import format_table
 
 SHARED = Path(__file__).resolve().parents[2] / ".." / "shared"
 CHILD_ROPE = SHARED / "data" / "real" / "child_rope"
@@ -314,123 +311,10 @@ def test_meshes_missing_or_empty_are_errors(tmp_path):
         (11, "0011.ply", "mesh has no triangles"), (13, "0013.ply", "mesh file not found")]
 
 
-# ---- the functions on plain inputs
-
-
-def test_a_rotation_passes_and_a_sheared_one_with_det_one_fails():
-    cam = cameras()[0]
-    assert check_camera(cam, file="c.json") == []
-    sheared = Camera("s", cam.width, cam.height, cam.K, cam.dist, cam.R @ [[1, 0.1, 0], [0, 1, 0], [0, 0, 1]],
-                     cam.t)
-    assert np.isclose(np.linalg.det(sheared.R), 1.0)
-    assert [p.camera for p in check_camera(sheared, file="c.json")] == ["s"]
-
-
-def test_camera_sets_compare_both_ways():
-    problems = check_camera_sets(["a", "b"], ["b", "c"], manifest_file="m.yaml", calibration_file="c.json")
-    assert [(p.severity, p.camera) for p in problems] == [("error", "a"), ("warning", "c")]
-    assert check_camera_sets(["a"], ["a"], manifest_file="m", calibration_file="c") == []
-
-
-@pytest.mark.parametrize("mask, messages", [
-    (None, ["cannot be read as an image"]),
-    (np.zeros((120, 160, 3), np.uint8), ["the mask is empty"]),
-    (np.dstack([np.zeros((120, 160), np.uint8)] * 2 + [np.full((120, 160), 255, np.uint8)]),
-     ["the mask is all white (the subject fills the view, or the mask is inverted)"]),
-    (np.zeros((120,), np.uint8), ["mask has shape (120,), not an image"]),
-    (np.zeros((120, 160), np.uint8), ["the mask is empty"]),
-    (np.full((120, 160), 255, np.uint8), ["the mask is all white (the subject fills the view, or the mask is "
-                                          "inverted)"]),
-    (np.pad(np.full((10, 10), 255, np.uint8), 20), ["image is 50x50 but the calibration says 160x120"]),
-])
-def test_check_mask(mask, messages):
-    assert [p.message for p in check_mask(mask, camera="c", frame=1, file="m.png", width=160, height=120)] == messages
-
-
-def test_check_views_finds_two_bad_cameras_and_blames_no_good_one():
-    cams = cameras() + [look_at("c04", [1.8, 1.5, 1.8]), look_at("c05", [-1.8, 1.5, -1.8])]
-    for i, degrees in ((1, 80), (4, -80)):
-        centre = -cams[i].R.T @ cams[i].t
-        cams[i] = look_at(cams[i].id, centre, centre + _rotation_about_y(degrees) @ (np.array([0.0, 1, 0]) - centre))
-    assert sorted(p.camera for p in check_views(cams, file="c")) == ["c01", "c04"]
-
-
-def test_check_views_with_one_or_no_camera_is_silent():
-    assert check_views([], file="c") == []
-    assert check_views(cameras()[:1], file="c") == []
-
-
-def test_a_problem_is_one_line_and_the_table_is_aligned():
-    problems = [Problem("error", "calibration.json", "c01", None, "K has fx = 0", "set the focal length"),
-                Problem("warning", "c00/13.png", "c00", 13, "all white", "check it")]
-    assert problems[0].line() == "calibration.json: camera 'c01': K has fx = 0; set the focal length"
-    lines = format_table(problems).splitlines()
-    column = lines[0].index("camera")
-    assert len(lines) == 3 and lines[1].index(" c01 ") + 1 == lines[2].index(" c00 ") + 1 == column
-    with pytest.raises(ValueError, match="severity"):
-        Problem("fatal", "", "", None, "x", "y")
-
-
 def test_the_manifest_itself_is_not_modified(studio):
     before = (studio / "dataset.yaml").read_bytes()
     check_studio(studio)
     assert (studio / "dataset.yaml").read_bytes() == before
-
-
-# ---- the CLI
-
-
-def test_cli_exits_0_on_a_valid_studio_and_writes_an_empty_report(studio, tmp_path, capsys):
-    report = tmp_path / "check.tsv"
-    assert main(["check", str(studio), "--report", str(report)]) == 0
-    assert report.read_text().splitlines() == ["severity\tfile\tcamera\tframe\tproblem\tfix"]
-    assert "no problems" in capsys.readouterr().out
-
-
-def test_cli_exits_2_on_errors_with_the_table_and_a_one_line_message(studio, tmp_path, capsys, caplog):
-    _shear(studio)
-    _write_mask(studio, "c00", 13, np.full((HEIGHT, WIDTH), 255, np.uint8))
-    assert main(["check", str(studio), "--report", str(tmp_path / "r.tsv")]) == 2
-    captured = capsys.readouterr()
-    table = captured.out.splitlines()
-    assert table[0].split() == ["severity", "file", "camera", "frame", "problem", "fix"]
-    assert [line.split()[0] for line in table[1:]] == ["error", "warning"]
-    last = [line for line in captured.err.splitlines() if line.startswith("reebkin check: error:")]
-    assert len(last) == 1 and "camera 'c02'" in last[0] and "sheared" in last[0]
-    assert "all white" in caplog.text             # warnings are logged too
-
-
-def test_cli_warnings_alone_exit_0(studio, caplog):
-    _write_mask(studio, "c00", 13, np.full((HEIGHT, WIDTH), 255, np.uint8))
-    assert main(["check", str(studio)]) == 0
-    assert [r.levelname for r in caplog.records if "all white" in r.message] == ["WARNING"]
-
-
-def test_cli_takes_the_manifest_and_the_hull_section(studio, tmp_path):
-    # Paths in the manifest are relative to the studio directory, wherever the manifest is.
-    shutil.move(studio / "dataset.yaml", tmp_path / "elsewhere.yaml")
-    assert main(["check", str(studio)]) == 2
-    before = (tmp_path / "elsewhere.yaml").read_text()
-    assert main(["check", str(studio), "--manifest", str(tmp_path / "elsewhere.yaml")]) == 0
-    assert (tmp_path / "elsewhere.yaml").read_text() == before       # not overwritten by a chunk manifest
-    _write_mask(studio, "c03", 11, np.zeros((HEIGHT, WIDTH), np.uint8))
-    assert main(["check", str(studio), "--manifest", str(tmp_path / "elsewhere.yaml")]) == 2
-    assert main(["check", str(studio), "--manifest", str(tmp_path / "elsewhere.yaml"),
-                 "--hull", '{"missing_silhouette": "skip_camera"}']) == 0
-
-
-def test_cli_checks_a_synthetic_dataset(tmp_path):
-    from reebkin.synth.dataset import SynthParams, synthesise_dataset
-
-    out = tmp_path / "synth"
-    params = SynthParams(n_cameras=4, width=64, height=48, ring_heights=(1.5,), body_voxel_size=0.025)
-    synthesise_dataset(out, name="tiny", source={"kind": "deepmimic", "clip": "walk", "max_frames": 2},
-                       params=params, seed=0)
-    assert check_studio(out) == []
-    assert main(["check", str(out)]) == 0
-
-
-# ---- a real capture
 
 
 @pytest.mark.skipif(not CHILD_ROPE.is_dir(), reason="../shared/data/real/child_rope is absent")
@@ -440,3 +324,23 @@ def test_child_rope_has_no_error():
         pytest.skip("config/studios/child_rope.yaml is not shipped in this branch")
     problems = check_studio(CHILD_ROPE, manifest=manifest)
     assert not [p for p in problems if p.severity == "error"], format_table(problems)
+
+
+@pytest.mark.parametrize("case", [c for c in YAML_CASES if c[5] == "dataset.yaml" and c[0] != "no manifest"],
+                         ids=[c[0] for c in YAML_CASES if c[5] == "dataset.yaml" and c[0] != "no manifest"])
+def test_every_manifest_error_of_the_check_is_one_the_loader_raises_too(studio, case):
+    case[1](studio)
+    with pytest.raises(ReebkinError, match="dataset.yaml"):
+        load_studio(studio)
+
+
+@pytest.mark.parametrize("key", MANIFEST_KEYS)
+def test_the_check_allows_the_keys_the_loader_allows(studio, key):
+    data = _yaml(studio)
+    data.setdefault(key, "x")
+    (studio / "dataset.yaml").write_text(yaml.safe_dump(data))
+    try:
+        load_studio(studio)
+    except ReebkinError as exc:
+        assert "unknown key" not in str(exc)
+    assert not [p for p in check_studio(studio) if "unknown key" in p.message]

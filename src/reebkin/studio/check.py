@@ -418,8 +418,8 @@ def check_studio(directory, *, manifest=None, frames=None, bounds=None, empty_is
 
     Examples
     --------
-    >>> check_studio("/nonexistent")[0].line()
-    '/nonexistent: studio directory not found; give the studio's directory'
+    >>> print(check_studio("/nonexistent")[0].line())
+    /nonexistent: studio directory not found; give the studio's directory
     """
     problems, studio = _load(directory, manifest)
     if studio is None:
