@@ -107,6 +107,7 @@ class Studio:
     frames : tuple of int
         The studio's own frame numbers, increasing (gaps allowed).
     cameras : tuple of str
+        Empty only for a ``volumes`` or ``meshes`` studio without cameras.
     axes : Axes
         The studio's up axis and unit.
     calibration : CalibrationSource or None
@@ -363,7 +364,8 @@ def _build(root, manifest, doc):
     if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not math.isfinite(fps) or fps <= 0:
         raise ReebkinError(f"{where}: 'fps' must be a positive number (frames per second), got {fps!r}")
     frames = _frames(where, doc.get("frames"))
-    cameras = _cameras(where, doc.get("cameras"))
+    geometry = any(k in doc for k in ("volumes", "meshes"))
+    cameras = _cameras(where, doc.get("cameras", [] if geometry else None), optional=geometry)
     up = doc.get("up", "y")
     if up not in UP_AXES:
         raise ReebkinError(f"{where}: 'up' is {up!r}; allowed: {list(UP_AXES)}")
@@ -434,7 +436,9 @@ def _frames(where, frames):
     return tuple(frames)
 
 
-def _cameras(where, cameras):
+def _cameras(where, cameras, *, optional=False):
+    if optional and cameras == []:
+        return ()
     if not isinstance(cameras, list) or not cameras:
         raise ReebkinError(f"{where}: 'cameras' must be a non-empty list of camera ids")
     ids = []
@@ -457,14 +461,17 @@ def _pattern(where, key, pattern, n_cameras):
         raise ReebkinError(f"{where}: '{key}' must be a path pattern (a string)")
     try:
         fields = _fields(pattern)
-        pattern.format(camera="c", frame=0)
-    except (ValueError, KeyError, IndexError) as exc:
-        raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} is not a format pattern over "
-                           f"{{camera}} and {{frame}} ({exc})")
+    except ValueError as exc:
+        raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} is not a format pattern ({exc})")
     extra = sorted(fields - {"camera", "frame"})
     if extra:
         raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} uses {extra}; only {{camera}} and "
                            "{frame} are filled in")
+    try:
+        pattern.format(camera="c", frame=0)
+    except (ValueError, KeyError, IndexError) as exc:
+        raise ReebkinError(f"{where}: '{key}' pattern {pattern!r} is not a format pattern over "
+                           f"{{camera}} and {{frame}} ({exc})")
     need, forbid = _NEEDS[key]
     if n_cameras == 1:
         need = need - {"camera"}
