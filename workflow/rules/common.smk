@@ -359,3 +359,18 @@ def get_picture_outputs(wildcards):
     dataset = wildcards.dataset
     return expand("results/figures/{dataset}/reeb/{frame:06d}.reeb.png", dataset=dataset,
                   frame=get_picture_frames(dataset))
+
+
+def get_check_inputs(wildcards):
+    """Input function of the check: the manifest, and those of the studio's files that exist.
+
+    A missing file is left out so that the check runs and reports it (with its camera and
+    frame) rather than Snakemake stopping on a missing input; an existing one is an input so that
+    editing it re-runs the check.
+    """
+    inputs = get_manifest_input(wildcards)
+    if is_studio(wildcards.dataset):
+        studio = get_studio(wildcards.dataset)
+        files = [*studio.calibration_files(), *studio.input_files()]
+        inputs.extend(str(p) for p in files if p.is_file())
+    return inputs

@@ -5,6 +5,7 @@
 rule silhouettes:
     input:
         get_silhouettes_inputs,
+        checked="results/check/{dataset}/check.tsv",
     output:
         "results/silhouettes/{dataset}/{camera}.silhouettes.tsv",
     log:
@@ -25,6 +26,7 @@ rule silhouettes:
 rule hull:
     input:
         get_hull_inputs,
+        checked="results/check/{dataset}/check.tsv",
     output:
         "results/hull/{dataset}/{chunk}.hull.tsv",
     log:
@@ -46,6 +48,7 @@ rule hull:
 rule mesh:
     input:
         get_mesh_inputs,
+        checked="results/check/{dataset}/check.tsv",
     output:
         "results/mesh/{dataset}/{chunk}.mesh.tsv",
     log:

@@ -1,0 +1,21 @@
+# Pre-flight check of a dataset's directory (after synthesis, for a synthetic one): the first
+# stage rules take its report as input, so nothing runs on a studio that cannot succeed.
+
+
+rule check:
+    input:
+        get_check_inputs,
+    output:
+        "results/check/{dataset}/check.tsv",
+    log:
+        "logs/check/{dataset}.log",
+    conda:
+        "../envs/reebkin.yaml"
+    benchmark:
+        "results/benchmarks/check/{dataset}.tsv"
+    params:
+        studio=get_studio_args,
+        frames=get_all_frames,
+        hull=get_cli_params("hull"),
+    shell:
+        "reebkin check {params.studio} --frames {params.frames} --hull {params.hull:q} --report {output:q} 2> {log:q}"
