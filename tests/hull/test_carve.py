@@ -154,8 +154,10 @@ def test_missing_or_empty_silhouette_error(sphere_studio, problem):
         del bad["c05"]
     else:
         bad["c05"] = np.zeros_like(masks["c05"])
+    # An empty mask is judged by the consistency check unless that is off (test_consistency.py).
+    params = dataclasses.replace(PARAMS, inconsistent_camera="keep")
     with pytest.raises(ReebkinError, match=rf"frame 7: camera 'c05' silhouette is {problem}"):
-        carve(cams, bad, params=PARAMS, frame=7)
+        carve(cams, bad, params=params, frame=7)
 
 
 def test_skip_camera_policy(sphere_studio, caplog):

@@ -4,10 +4,11 @@ Only numpy, OpenCV and reebkin itself are imported here, so the cheap
 silhouette and hull stages stay cheap.
 """
 
-from .carve import HullCarver, HullParams, VisualHull, carve, common_view_bounds, load_hull, save_hull
+from .carve import (HullCarver, HullParams, VisualHull, carve, common_view_bounds, load_dropped, load_hull,
+                    removed_shares, save_hull)
 from .silhouette import (SilhouetteExtractor, SilhouetteParams, extract_silhouette, read_camera_frames,
                          read_image)
 
-__all__ = ["HullCarver", "HullParams", "VisualHull", "carve", "common_view_bounds", "load_hull",
-           "save_hull", "SilhouetteExtractor", "SilhouetteParams", "extract_silhouette",
-           "read_camera_frames", "read_image"]
+__all__ = ["HullCarver", "HullParams", "VisualHull", "carve", "common_view_bounds", "load_dropped",
+           "load_hull", "removed_shares", "save_hull", "SilhouetteExtractor", "SilhouetteParams",
+           "extract_silhouette", "read_camera_frames", "read_image"]

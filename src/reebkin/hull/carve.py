@@ -26,6 +26,21 @@ within the floor area (x and z within the cameras' centres, y from the floor
 ``y = 0`` up to twice the highest camera). Set ``bounds`` when the studio is
 not Y-up with its floor at zero.
 
+Inconsistent cameras (``inconsistent_camera: drop``, the default): a real
+capture has the odd bad mask, one camera in one frame that misses most of the
+subject, and carving with it empties or far shrinks the hull. Per frame, the
+carving pass also counts, for each camera, the voxels that it alone removes
+from the hull of the other cameras: voxels rejected by exactly ``k + 1``
+cameras, that camera among them (with ``k = 0``: by that camera only). Its
+*share* is that count over the size of the other cameras' hull, the hull plus
+that count. A camera whose share exceeds ``INCONSISTENT_SHARE`` disagrees
+with the others rather than refining them: the worst one is dropped for the
+frame with a warning, and the frame is carved again to test the rest. The
+frame fails when a drop would leave fewer than ``min_cameras`` cameras. The
+counts come from the same octree pass as the hull (cells wholly rejected by
+exactly ``k + 1`` cameras are decided whole, like full cells), so a frame
+without drops costs one pass; ``VisualHull.dropped`` records the drops.
+
 The output occupancy is cropped to the occupied voxels plus one empty voxel
 on every side, so that a marching-cubes surface of it is closed; ``origin``
 is the world centre of its voxel ``[0, 0, 0]``.
@@ -43,13 +58,27 @@ from ..camera import project
 from ..errors import ReebkinError
 from ..params import param
 
-__all__ = ["HullParams", "VisualHull", "HullCarver", "carve", "common_view_bounds", "save_hull",
-           "load_hull", "METHODS"]
+__all__ = ["HullParams", "VisualHull", "HullCarver", "carve", "common_view_bounds", "removed_shares",
+           "save_hull", "load_hull", "load_dropped", "METHODS", "INCONSISTENT_SHARE"]
 
 log = logging.getLogger(__name__)
 
 METHODS = ("octree", "dense")
 POLICIES = ("error", "skip_camera")
+INCONSISTENT_POLICIES = ("drop", "keep")
+
+# A camera is inconsistent in a frame when it alone removes more than this share of
+# the hull the other cameras agree on. Measured at 25 mm voxels: on the 160
+# development frames of child_rope (10 cameras) the clean cameras remove at most
+# 0.12 of it (the finest view of a limb legitimately trims what the others leave),
+# and a limb cut from one synthetic view about 0.05; the bad mask of child_rope
+# removes 0.97, a mask of another frame or a shifted one 0.4-1.0. A camera that
+# removes most of what the others agree on is no longer refining their hull:
+# one half sits in the wide gap, and a share above it can never be right for
+# every camera at once.
+INCONSISTENT_SHARE = 0.5
+# Cameras named in the message of an empty hull.
+BLAMED_CAMERAS = 3
 
 # Lattice step (m) of the common-view search, and its margin in steps.
 COMMON_VIEW_STEP = 0.1
@@ -77,11 +106,18 @@ class HullParams:
                                    "(robustness to bad silhouettes; 0 = strict visual hull).", minimum=0)
     coarse_levels: int = param(4, "Octree levels above the voxel: the coarsest cell has "
                                   "2**coarse_levels voxels per edge.", minimum=0, maximum=10)
-    missing_silhouette: str = param("error", "What a missing or empty silhouette of one camera in a "
-                                             "frame does: fail, or carve that frame without the camera.",
-                                    choices=POLICIES)
+    missing_silhouette: str = param("error", "What a missing silhouette of one camera in a frame (or an "
+                                             "empty one, with inconsistent_camera: keep) does: fail, or "
+                                             "carve that frame without the camera.", choices=POLICIES)
     method: str = param("octree", "Carving algorithm: coarse-to-fine cells, or every voxel centre "
                                   "projected (same result, slower).", choices=METHODS)
+    inconsistent_camera: str = param(
+        "drop", "What a camera whose silhouette disagrees with the others in a frame does (alone it "
+                "carves away more than half of the hull the other cameras agree on, e.g. an empty or "
+                "wrong mask): drop it for that frame with a warning, or keep it.",
+        choices=INCONSISTENT_POLICIES)
+    min_cameras: int = param(3, "Fewest cameras a frame may be carved with after dropping inconsistent "
+                                "ones; a frame that would need fewer fails.", minimum=1)
 
     def __post_init__(self):
         if self.bounds is not None:
@@ -96,6 +132,9 @@ class HullParams:
         if self.missing_silhouette not in POLICIES:
             raise ReebkinError(f"config key 'hull.missing_silhouette': {self.missing_silhouette!r}; "
                                f"allowed: {list(POLICIES)}")
+        if self.inconsistent_camera not in INCONSISTENT_POLICIES:
+            raise ReebkinError(f"config key 'hull.inconsistent_camera': {self.inconsistent_camera!r}; "
+                               f"allowed: {list(INCONSISTENT_POLICIES)}")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -110,11 +149,17 @@ class VisualHull:
         World centre (metres) of voxel ``[0, 0, 0]``.
     voxel_size : float
         Voxel edge, metres.
+    dropped : tuple of str
+        Cameras dropped from this frame as inconsistent, in the order dropped.
+    dropped_share : tuple of float
+        Share of the other cameras' hull that each dropped camera alone removed.
     """
 
     occupancy: np.ndarray
     origin: np.ndarray
     voxel_size: float
+    dropped: tuple[str, ...] = ()
+    dropped_share: tuple[float, ...] = ()
 
     @property
     def volume(self):
@@ -237,7 +282,7 @@ class HullCarver:
     >>> from reebkin.camera import Camera
     >>> K = np.array([[50., 0, 20], [0, 50, 20], [0, 0, 1]])
     >>> cams = [Camera("a", 40, 40, K, np.zeros(5), np.eye(3), np.array([0., 0, 2]))]
-    >>> p = HullParams(voxel_mm=100, bounds=(-0.4, -0.4, -0.4, 0.4, 0.4, 0.4))
+    >>> p = HullParams(voxel_mm=100, bounds=(-0.4, -0.4, -0.4, 0.4, 0.4, 0.4), inconsistent_camera="keep")
     >>> carver = HullCarver(cams, params=p)
     >>> mask = np.zeros((40, 40), np.uint8); mask[15:26, 15:26] = 255
     >>> hull = carver.carve({"a": mask})
@@ -289,14 +334,18 @@ class HullCarver:
         Returns
         -------
         VisualHull
+            With the cameras dropped as inconsistent (``inconsistent_camera:
+            drop``) in ``dropped``; each is also logged as a warning.
 
         Raises
         ------
         ValueError
             Unknown `method`.
         ReebkinError
-            A missing/empty/mis-sized silhouette (policy ``"error"``), too few
-            usable cameras, or an empty hull.
+            A missing/mis-sized silhouette (policy ``"error"``), too few
+            usable cameras, an inconsistent camera that cannot be dropped
+            (``min_cameras``), or an empty hull (naming the cameras that
+            alone empty it).
         """
         method = self.params.method if method is None else method
         if method not in METHODS:
@@ -307,15 +356,43 @@ class HullCarver:
         if k >= len(views):
             raise ReebkinError(f"{where}: max_rejections {k} leaves no constraint with {len(views)} "
                                "usable camera(s); lower hull.max_rejections or supply more silhouettes")
-        if method == "octree":
-            occupancy, offset = self._carve_octree(views, k)
+        dropped, shares_dropped = [], []
+        if self.params.inconsistent_camera == "drop":
+            while True:
+                occupancy, offset, removed = self._carve_counted(views, k, method, counted=True)
+                shares = removed_shares(int(np.count_nonzero(occupancy)), removed)
+                worst = int(np.argmax(shares))
+                if shares[worst] <= INCONSISTENT_SHARE:
+                    break
+                views, cam = views[:worst] + views[worst + 1:], views[worst][0]
+                floor = max(self.params.min_cameras, k + 1)
+                if len(views) < floor:
+                    raise ReebkinError(
+                        f"{where}: camera '{cam.id}' silhouette disagrees with the others (alone it carves "
+                        f"away {shares[worst]:.0%} of their hull) but dropping it leaves {len(views)} "
+                        f"camera(s), fewer than {floor} (hull.min_cameras {self.params.min_cameras}, "
+                        f"max_rejections {k}); fix the silhouettes or lower hull.min_cameras")
+                log.warning("%s: camera '%s' silhouette disagrees with the other %d (alone it carves away "
+                            "%.0f%% of their hull); carving this frame without it", where, cam.id, len(views),
+                            100 * shares[worst])
+                dropped.append(cam.id)
+                shares_dropped.append(round(float(shares[worst]), 4))
         else:
-            occupancy, offset = self._carve_dense(views, k), np.zeros(3, np.int64)
+            occupancy, offset, removed = self._carve_counted(views, k, method, counted=False)
         if not occupancy.any():
+            if self.params.inconsistent_camera == "keep":
+                _, _, removed = self._carve_counted(views, k, method, counted=True)
             raise ReebkinError(f"{where}: the visual hull is empty (no voxel inside {len(views) - k} of "
-                               f"{len(views)} silhouettes); raise hull.max_rejections or check the "
-                               "silhouettes and the calibration")
-        return self._crop(occupancy, offset)
+                               f"{len(views)} silhouettes); {_blame(views, removed)}")
+        hull = self._crop(occupancy, offset)
+        return dataclasses.replace(hull, dropped=tuple(dropped), dropped_share=tuple(shares_dropped))
+
+    def _carve_counted(self, views, k, method, *, counted):
+        """(occupancy, voxel offset, voxels each view alone removes) by `method`; counts 0 unless `counted`."""
+        if method == "octree":
+            return self._carve_octree(views, k, counted=counted)
+        occupancy, removed = self._carve_dense(views, k, counted=counted)
+        return occupancy, np.zeros(3, np.int64), removed
 
     def _views(self, masks, where):
         """(camera, integral image, silhouette) of each usable camera."""
@@ -331,10 +408,15 @@ class HullCarver:
                                        "fix the silhouettes or the calibration")
                 mask = mask != 0
             problem = ("missing" if mask is None else "empty" if not mask.any() else None)
+            if problem == "empty" and self.params.inconsistent_camera == "drop":
+                # An empty mask is the extreme inconsistent silhouette: the check drops it
+                # when the others see the subject, and keeps it (an empty hull) when not.
+                problem = None
             if problem:
                 if policy == "error":
                     raise ReebkinError(f"{where}: camera '{cam.id}' silhouette is {problem}; supply it "
-                                       "or set hull.missing_silhouette: skip_camera")
+                                       "or set hull.missing_silhouette: skip_camera"
+                                       + (" or hull.inconsistent_camera: drop" if problem == "empty" else ""))
                 log.warning("%s: camera '%s' silhouette is %s; carving without it", where, cam.id, problem)
                 continue
             integral = cv2.integral(mask.view(np.uint8))
@@ -346,36 +428,51 @@ class HullCarver:
     def _centres(self, index):
         return self.origin + self.voxel_size * index
 
-    def _accept_centres(self, views, index, k):
-        """Keep mask of voxels `index` (m, 3): rejected by at most `k` cameras."""
+    def _accept_centres(self, views, index, k, *, counted=False):
+        """Voxels `index` (m, 3) rejected by at most `k` cameras (keep mask), and per view the
+        voxels it rejects among those rejected by exactly ``k + 1`` (zeros unless `counted`)."""
+        limit = k + 1 if counted else k
         alive = np.arange(len(index))
         rejections = np.zeros(len(index), np.int64)
+        rejected_by = np.zeros((len(views), len(index)), bool) if counted else None
         points = self._centres(index)
-        for cam, _, mask in views:
+        for j, (cam, _, mask) in enumerate(views):
             iu, iv, ok = _pixels(cam, points[alive])
             hit = np.zeros(len(alive), bool)
             hit[ok] = mask[iv[ok].astype(np.int64), iu[ok].astype(np.int64)]
             rejections[alive[~hit]] += 1
+            if counted:
+                rejected_by[j, alive[~hit]] = True
+            alive = alive[rejections[alive] <= limit]
+        removed = np.zeros(len(views), np.int64)
+        if counted:
+            decisive = alive[rejections[alive] == k + 1]
+            removed = rejected_by[:, decisive].sum(axis=1)
             alive = alive[rejections[alive] <= k]
         keep = np.zeros(len(index), bool)
         keep[alive] = True
-        return keep
+        return keep, removed
 
-    def _carve_dense(self, views, k):
+    def _carve_dense(self, views, k, *, counted=False):
         nx, ny, nz = self.shape
         occupancy = np.zeros(self.shape, bool)
+        removed = np.zeros(len(views), np.int64)
         slab = max(1, DENSE_CHUNK // (ny * nz))
         yz = np.stack(np.meshgrid(np.arange(ny), np.arange(nz), indexing="ij"), -1).reshape(-1, 2)
         for x0 in range(0, nx, slab):
             xs = np.arange(x0, min(nx, x0 + slab))
             index = np.concatenate([np.repeat(xs, len(yz))[:, None], np.tile(yz, (len(xs), 1))], axis=1)
-            keep = self._accept_centres(views, index, k)
+            keep, slab_removed = self._accept_centres(views, index, k, counted=counted)
             occupancy[x0:x0 + len(xs)] = keep.reshape(len(xs), ny, nz)
-        return occupancy
+            removed += slab_removed
+        return occupancy, removed
 
-    def _classify_cells(self, views, cells, size, k):
-        """Per cell of `size` voxels: -1 empty, 1 full, 0 to split."""
+    def _classify_cells(self, views, cells, size, k, *, counted=False):
+        """Per cell of `size` voxels: -1 empty, 1 full, 0 to split, and 2 (only when `counted`)
+        wholly rejected by exactly ``k + 1`` views; and which views wholly reject each cell,
+        (n_views, m) bool."""
         n = len(views)
+        limit = k + 1 if counted else k
         # Corners first, cells second: reductions over the 8 corners then run
         # along contiguous rows instead of a short inner axis.
         corner_offsets = np.array([[i, j, l] for i in (0, 1) for j in (0, 1) for l in (0, 1)],
@@ -385,7 +482,8 @@ class HullCarver:
         alive = np.arange(len(cells))
         n_out = np.zeros(len(cells), np.int64)
         n_in = np.zeros(len(cells), np.int64)
-        for cam, integral, _ in views:
+        rejected_by = np.zeros((n, len(cells)), bool)
+        for j, (cam, integral, _) in enumerate(views):
             m = len(alive)
             if m == 0:
                 break
@@ -412,14 +510,20 @@ class HullCarver:
             inside = within & (count == (a1 - a0) * (b1 - b0))
             n_out[alive[outside]] += 1
             n_in[alive[inside]] += 1
-            alive = alive[n_out[alive] <= k]
+            rejected_by[j, alive[outside]] = True
+            alive = alive[n_out[alive] <= limit]
         status = np.zeros(len(cells), np.int8)
-        status[n_out > k] = -1
+        status[n_out > limit] = -1
         status[(n_out <= k) & (n_in >= n - k)] = 1
-        return status
+        if counted:
+            # Every other view wholly accepts the cell: each voxel is rejected by exactly
+            # those k + 1, so the cell is decided whole like a full one.
+            status[(n_out == k + 1) & (n_in == n - k - 1)] = 2
+        return status, rejected_by
 
-    def _carve_octree(self, views, k):
-        """Occupancy of the octree's occupied region, and its voxel offset in the grid."""
+    def _carve_octree(self, views, k, *, counted=False):
+        """Occupancy of the octree's occupied region, its voxel offset in the grid, and per view
+        the voxels it alone removes (:meth:`_accept_centres`; zeros unless `counted`)."""
         levels = self.params.coarse_levels
         top = 1 << levels
         padded = [int(math.ceil(s / top)) * top for s in self.shape]
@@ -427,12 +531,18 @@ class HullCarver:
                          -1).reshape(-1, 3)
         shape = np.array(self.shape)
         full_cells = []
+        removed = np.zeros(len(views), np.int64)
         # A cell of 2 voxels per edge costs 8 corner projections, as many as
         # testing its 8 voxel centres: cells of 4 split straight into voxels.
         for level in range(levels, 1, -1):
             size = 1 << level
-            status = self._classify_cells(views, cells, size, k)
+            status, rejected_by = self._classify_cells(views, cells, size, k, counted=counted)
             full_cells.append((size, cells[status == 1]))
+            if counted:
+                decided = status == 2
+                # Cells overhanging the grid count only their voxels inside it.
+                inside = np.prod(np.minimum(cells[decided] * size + size, shape) - cells[decided] * size, axis=1)
+                removed += rejected_by[:, decided].astype(np.int64) @ inside
             split = cells[status == 0]
             cells = _subdivide(split, 2 if level > 2 else 4)
             # Children wholly in the padding beyond the grid are cropped anyway.
@@ -441,12 +551,13 @@ class HullCarver:
         if levels == 1:
             cells = _subdivide(cells, 2)
             cells = cells[np.all(cells < shape, axis=1)]
-        voxels = cells[self._accept_centres(views, cells, k)]
-        full_cells.append((1, voxels))
+        keep, voxel_removed = self._accept_centres(views, cells, k, counted=counted)
+        removed += voxel_removed
+        full_cells.append((1, cells[keep]))
         # Fill only the region the kept cells span, aligned to the coarsest cells.
         starts = [c * s for s, c in full_cells if len(c)]
         if not starts:
-            return np.zeros((0, 0, 0), bool), np.zeros(3, np.int64)
+            return np.zeros((0, 0, 0), bool), np.zeros(3, np.int64), removed
         lo = np.min([c.min(axis=0) for c in starts], axis=0) // top * top
         hi = np.max([(c * s + s).max(axis=0) for s, c in full_cells if len(c)], axis=0)
         hi = -(-hi // top) * top
@@ -459,7 +570,7 @@ class HullCarver:
                                        occupancy.shape[2] // size, size)
             blocks[local[:, 0], :, local[:, 1], :, local[:, 2], :] = True
         end = np.minimum(hi, shape) - lo
-        return occupancy[:end[0], :end[1], :end[2]], lo
+        return occupancy[:end[0], :end[1], :end[2]], lo, removed
 
     def _crop(self, occupancy, offset):
         """Crop to the occupied voxels plus one empty voxel on every side."""
@@ -477,6 +588,46 @@ def _subdivide(cells, factor):
     r = np.arange(factor)
     offsets = np.stack(np.meshgrid(r, r, r, indexing="ij"), -1).reshape(-1, 3)
     return (cells[:, None, :] * factor + offsets[None]).reshape(-1, 3)
+
+
+def removed_shares(kept, removed):
+    """Share of the other cameras' hull that each camera alone removes.
+
+    Parameters
+    ----------
+    kept : int
+        Voxels of the hull of all cameras.
+    removed : (n,) int64
+        Voxels each camera alone removes from the hull of the others: the
+        others' hull has ``kept + removed[i]`` voxels.
+
+    Returns
+    -------
+    shares : (n,) float64
+        ``removed / (kept + removed)``, 0 where the others' hull is empty too.
+
+    Examples
+    --------
+    >>> removed_shares(90, np.array([10, 0, 910])).tolist()
+    [0.1, 0.0, 0.91]
+    >>> removed_shares(0, np.array([0, 5])).tolist()
+    [0.0, 1.0]
+    """
+    removed = np.asarray(removed, np.int64)
+    total = kept + removed
+    return np.divide(removed, total, out=np.zeros(len(removed)), where=total > 0)
+
+
+def _blame(views, removed):
+    """The fix part of an empty-hull message: the cameras that alone empty it, if any."""
+    order = [j for j in np.argsort(-removed, kind="stable") if removed[j] > 0][:BLAMED_CAMERAS]
+    if not order:
+        return ("no single camera is to blame (the hull of all but any one is empty too); check the "
+                "silhouettes and the calibration, or raise hull.max_rejections")
+    names = ", ".join(f"'{views[j][0].id}'" for j in order)
+    what = "camera" if len(order) == 1 else "each of cameras"
+    return (f"{what} {names} alone empties the hull of the others; fix that silhouette, set "
+            "hull.inconsistent_camera: drop, or raise hull.max_rejections")
 
 
 def carve(cameras, masks, *, params=None, frame=None, method=None):
@@ -499,9 +650,41 @@ def carve(cameras, masks, *, params=None, frame=None, method=None):
 
 
 def save_hull(path, hull):
-    """Write a :class:`VisualHull` as ``.npz`` (occupancy, origin, voxel_size), atomically."""
+    """Write a :class:`VisualHull` as ``.npz`` atomically.
+
+    Fields: occupancy, origin, voxel_size, and the cameras dropped from the
+    frame (``dropped`` (d,) str, ``dropped_share`` (d,) float64).
+    """
     save_npz(path, occupancy=np.asarray(hull.occupancy, bool),
-             origin=np.asarray(hull.origin, np.float64), voxel_size=np.float64(hull.voxel_size))
+             origin=np.asarray(hull.origin, np.float64), voxel_size=np.float64(hull.voxel_size),
+             dropped=np.array(hull.dropped, dtype=np.str_).reshape(-1),
+             dropped_share=np.array(hull.dropped_share, dtype=np.float64).reshape(-1))
+
+
+def load_dropped(path):
+    """Cameras dropped from a hull file's frame, without reading its occupancy.
+
+    Returns
+    -------
+    dropped : tuple of str
+    dropped_share : tuple of float
+        Empty for a hull written before drops were recorded.
+
+    Raises
+    ------
+    ReebkinError
+        When the file is missing or not an ``.npz``.
+    """
+    try:
+        with np.load(path) as data:
+            if "dropped" not in data.files:
+                return (), ()
+            return (tuple(str(c) for c in data["dropped"]),
+                    tuple(float(x) for x in data["dropped_share"]))
+    except FileNotFoundError:
+        raise ReebkinError(f"{path}: hull file not found; run the hull stage first")
+    except (KeyError, ValueError, OSError) as exc:
+        raise ReebkinError(f"{path}: not a hull file ({exc}); re-run the hull stage")
 
 
 def load_hull(path):
@@ -517,10 +700,13 @@ def load_hull(path):
             occupancy = data["occupancy"].astype(bool)
             origin = data["origin"].astype(np.float64).reshape(3)
             voxel_size = float(data["voxel_size"])
+            dropped = tuple(str(c) for c in data["dropped"]) if "dropped" in data.files else ()
+            shares = tuple(float(x) for x in data["dropped_share"]) if "dropped" in data.files else ()
     except FileNotFoundError:
         raise ReebkinError(f"{path}: hull file not found; run the hull stage first")
     except (KeyError, ValueError, OSError) as exc:
         raise ReebkinError(f"{path}: not a hull file ({exc}); re-run the hull stage")
     if occupancy.ndim != 3:
         raise ReebkinError(f"{path}: occupancy must be 3-D, got shape {occupancy.shape}; re-run the hull stage")
-    return VisualHull(occupancy=occupancy, origin=origin, voxel_size=voxel_size)
+    return VisualHull(occupancy=occupancy, origin=origin, voxel_size=voxel_size, dropped=dropped,
+                      dropped_share=shares)
