@@ -220,9 +220,15 @@ def get_evaluated_summaries():
     return [f"results/eval/{d}/{m}.summary.tsv" for d in get_evaluated_datasets() for m in METHODS]
 
 
+def get_hull_manifests():
+    """The hull chunk manifests of every configured dataset, and the dataset of each."""
+    pairs = [(f"results/hull/{d}/{chunk}.hull.tsv", d) for d in config["datasets"] for chunk in get_chunks(d)]
+    return [p for p, _ in pairs], [d for _, d in pairs]
+
+
 def get_final_outputs(wildcards):
     outputs = get_dataset_outputs()
-    outputs += ["results/tables/timing.tsv", "results/tables/config.yaml"]
+    outputs += ["results/tables/timing.tsv", "results/tables/config.yaml", "results/tables/dropped_cameras.tsv"]
     if get_evaluated_datasets():
         outputs.append("results/tables/datasets.tsv")
     outputs += expand("results/sweeps/{sweep}.{ext}", sweep=config.get("sweeps", []), ext=["tsv", "png"])

@@ -42,6 +42,21 @@ rule datasets_table:
         "reebkin gather datasets --inputs {input:q} --labels {params.labels:q} --output {output:q} 2> {log:q}"
 
 
+rule dropped_cameras_table:
+    input:
+        lambda wildcards: get_hull_manifests()[0],
+    output:
+        report("results/tables/dropped_cameras.tsv", caption="../report/dropped_cameras.rst", category="Run"),
+    log:
+        "logs/tables/dropped_cameras.log",
+    conda:
+        "../envs/reebkin.yaml"
+    params:
+        labels=lambda wildcards: get_hull_manifests()[1],
+    shell:
+        "reebkin gather dropped --inputs {input:q} --labels {params.labels:q} --output {output:q} 2> {log:q}"
+
+
 rule sweep_table:
     input:
         lambda wildcards: get_sweep_summaries(wildcards.sweep),

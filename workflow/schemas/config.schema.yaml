@@ -301,8 +301,8 @@ properties:
         enum:
         - error
         - skip_camera
-        description: 'What a missing or empty silhouette of one camera in a frame does: fail, or carve
-          that frame without the camera.'
+        description: 'What a missing silhouette of one camera in a frame (or an empty one, with inconsistent_camera:
+          keep) does: fail, or carve that frame without the camera.'
         default: error
       method:
         type: string
@@ -312,6 +312,21 @@ properties:
         description: 'Carving algorithm: coarse-to-fine cells, or every voxel centre projected (same result,
           slower).'
         default: octree
+      inconsistent_camera:
+        type: string
+        enum:
+        - drop
+        - keep
+        description: 'What a camera whose silhouette disagrees with the others in a frame does (alone
+          it carves away more than half of the hull the other cameras agree on, e.g. an empty or wrong
+          mask): drop it for that frame with a warning, or keep it.'
+        default: drop
+      min_cameras:
+        type: integer
+        minimum: 1
+        description: Fewest cameras a frame may be carved with after dropping inconsistent ones; a frame
+          that would need fewer fails.
+        default: 3
     default: {}
   mesh:
     type: object

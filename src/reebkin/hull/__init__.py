@@ -5,10 +5,11 @@ silhouette and hull stages stay cheap.
 """
 
 from .carve import (HullCarver, HullParams, VisualHull, carve, common_view_bounds, load_dropped, load_hull,
-                    removed_shares, save_hull)
+                    save_hull)
+from .consistency import INCONSISTENT_SHARE, most_inconsistent, removed_shares
 from .silhouette import (SilhouetteExtractor, SilhouetteParams, extract_silhouette, read_camera_frames,
                          read_image)
 
 __all__ = ["HullCarver", "HullParams", "VisualHull", "carve", "common_view_bounds", "load_dropped",
-           "load_hull", "removed_shares", "save_hull", "SilhouetteExtractor", "SilhouetteParams",
-           "extract_silhouette", "read_camera_frames", "read_image"]
+           "load_hull", "save_hull", "INCONSISTENT_SHARE", "most_inconsistent", "removed_shares",
+           "SilhouetteExtractor", "SilhouetteParams", "extract_silhouette", "read_camera_frames", "read_image"]

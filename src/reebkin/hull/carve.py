@@ -26,20 +26,14 @@ within the floor area (x and z within the cameras' centres, y from the floor
 ``y = 0`` up to twice the highest camera). Set ``bounds`` when the studio is
 not Y-up with its floor at zero.
 
-Inconsistent cameras (``inconsistent_camera: drop``, the default): a real
-capture has the odd bad mask, one camera in one frame that misses most of the
-subject, and carving with it empties or far shrinks the hull. Per frame, the
-carving pass also counts, for each camera, the voxels that it alone removes
-from the hull of the other cameras: voxels rejected by exactly ``k + 1``
-cameras, that camera among them (with ``k = 0``: by that camera only). Its
-*share* is that count over the size of the other cameras' hull, the hull plus
-that count. A camera whose share exceeds ``INCONSISTENT_SHARE`` disagrees
-with the others rather than refining them: the worst one is dropped for the
-frame with a warning, and the frame is carved again to test the rest. The
-frame fails when a drop would leave fewer than ``min_cameras`` cameras. The
-counts come from the same octree pass as the hull (cells wholly rejected by
-exactly ``k + 1`` cameras are decided whole, like full cells), so a frame
-without drops costs one pass; ``VisualHull.dropped`` records the drops.
+Inconsistent cameras (``inconsistent_camera: drop``, the default): the
+carving pass also counts, per camera, the voxels that it alone removes from
+the hull of the other cameras (cells wholly rejected by exactly ``k + 1``
+cameras are decided whole, like full cells, so a frame costs one pass). A
+camera whose share of that hull exceeds ``INCONSISTENT_SHARE``
+(:mod:`reebkin.hull.consistency`) is dropped for the frame with a warning and
+the frame is carved again to test the rest; a drop that would leave fewer
+than ``min_cameras`` cameras fails. ``VisualHull.dropped`` records the drops.
 
 The output occupancy is cropped to the occupied voxels plus one empty voxel
 on every side, so that a marching-cubes surface of it is closed; ``origin``
@@ -57,9 +51,10 @@ from ..atomic import save_npz
 from ..camera import project
 from ..errors import ReebkinError
 from ..params import param
+from .consistency import blame_empty_hull, most_inconsistent
 
-__all__ = ["HullParams", "VisualHull", "HullCarver", "carve", "common_view_bounds", "removed_shares",
-           "save_hull", "load_hull", "load_dropped", "METHODS", "INCONSISTENT_SHARE"]
+__all__ = ["HullParams", "VisualHull", "HullCarver", "carve", "common_view_bounds", "save_hull", "load_hull",
+           "load_dropped", "METHODS"]
 
 log = logging.getLogger(__name__)
 
@@ -67,18 +62,6 @@ METHODS = ("octree", "dense")
 POLICIES = ("error", "skip_camera")
 INCONSISTENT_POLICIES = ("drop", "keep")
 
-# A camera is inconsistent in a frame when it alone removes more than this share of
-# the hull the other cameras agree on. Measured at 25 mm voxels: on the 160
-# development frames of child_rope (10 cameras) the clean cameras remove at most
-# 0.12 of it (the finest view of a limb legitimately trims what the others leave),
-# and a limb cut from one synthetic view about 0.05; the bad mask of child_rope
-# removes 0.97, a mask of another frame or a shifted one 0.4-1.0. A camera that
-# removes most of what the others agree on is no longer refining their hull:
-# one half sits in the wide gap, and a share above it can never be right for
-# every camera at once.
-INCONSISTENT_SHARE = 0.5
-# Cameras named in the message of an empty hull.
-BLAMED_CAMERAS = 3
 
 # Lattice step (m) of the common-view search, and its margin in steps.
 COMMON_VIEW_STEP = 0.1
@@ -360,30 +343,30 @@ class HullCarver:
         if self.params.inconsistent_camera == "drop":
             while True:
                 occupancy, offset, removed = self._carve_counted(views, k, method, counted=True)
-                shares = removed_shares(int(np.count_nonzero(occupancy)), removed)
-                worst = int(np.argmax(shares))
-                if shares[worst] <= INCONSISTENT_SHARE:
+                worst, share = most_inconsistent(int(np.count_nonzero(occupancy)), removed)
+                if worst < 0:
                     break
                 views, cam = views[:worst] + views[worst + 1:], views[worst][0]
                 floor = max(self.params.min_cameras, k + 1)
                 if len(views) < floor:
                     raise ReebkinError(
                         f"{where}: camera '{cam.id}' silhouette disagrees with the others (alone it carves "
-                        f"away {shares[worst]:.0%} of their hull) but dropping it leaves {len(views)} "
-                        f"camera(s), fewer than {floor} (hull.min_cameras {self.params.min_cameras}, "
-                        f"max_rejections {k}); fix the silhouettes or lower hull.min_cameras")
+                        f"away {share:.0%} of their hull) but dropping it leaves {len(views)} camera(s), "
+                        f"fewer than {floor} (hull.min_cameras {self.params.min_cameras}, max_rejections "
+                        f"{k}); fix the silhouettes or lower hull.min_cameras")
                 log.warning("%s: camera '%s' silhouette disagrees with the other %d (alone it carves away "
                             "%.0f%% of their hull); carving this frame without it", where, cam.id, len(views),
-                            100 * shares[worst])
+                            100 * share)
                 dropped.append(cam.id)
-                shares_dropped.append(round(float(shares[worst]), 4))
+                shares_dropped.append(share)
         else:
             occupancy, offset, removed = self._carve_counted(views, k, method, counted=False)
         if not occupancy.any():
             if self.params.inconsistent_camera == "keep":
                 _, _, removed = self._carve_counted(views, k, method, counted=True)
             raise ReebkinError(f"{where}: the visual hull is empty (no voxel inside {len(views) - k} of "
-                               f"{len(views)} silhouettes); {_blame(views, removed)}")
+                               f"{len(views)} silhouettes); "
+                               + blame_empty_hull([v[0].id for v in views], removed))
         hull = self._crop(occupancy, offset)
         return dataclasses.replace(hull, dropped=tuple(dropped), dropped_share=tuple(shares_dropped))
 
@@ -588,46 +571,6 @@ def _subdivide(cells, factor):
     r = np.arange(factor)
     offsets = np.stack(np.meshgrid(r, r, r, indexing="ij"), -1).reshape(-1, 3)
     return (cells[:, None, :] * factor + offsets[None]).reshape(-1, 3)
-
-
-def removed_shares(kept, removed):
-    """Share of the other cameras' hull that each camera alone removes.
-
-    Parameters
-    ----------
-    kept : int
-        Voxels of the hull of all cameras.
-    removed : (n,) int64
-        Voxels each camera alone removes from the hull of the others: the
-        others' hull has ``kept + removed[i]`` voxels.
-
-    Returns
-    -------
-    shares : (n,) float64
-        ``removed / (kept + removed)``, 0 where the others' hull is empty too.
-
-    Examples
-    --------
-    >>> removed_shares(90, np.array([10, 0, 910])).tolist()
-    [0.1, 0.0, 0.91]
-    >>> removed_shares(0, np.array([0, 5])).tolist()
-    [0.0, 1.0]
-    """
-    removed = np.asarray(removed, np.int64)
-    total = kept + removed
-    return np.divide(removed, total, out=np.zeros(len(removed)), where=total > 0)
-
-
-def _blame(views, removed):
-    """The fix part of an empty-hull message: the cameras that alone empty it, if any."""
-    order = [j for j in np.argsort(-removed, kind="stable") if removed[j] > 0][:BLAMED_CAMERAS]
-    if not order:
-        return ("no single camera is to blame (the hull of all but any one is empty too); check the "
-                "silhouettes and the calibration, or raise hull.max_rejections")
-    names = ", ".join(f"'{views[j][0].id}'" for j in order)
-    what = "camera" if len(order) == 1 else "each of cameras"
-    return (f"{what} {names} alone empties the hull of the others; fix that silhouette, set "
-            "hull.inconsistent_camera: drop, or raise hull.max_rejections")
 
 
 def carve(cameras, masks, *, params=None, frame=None, method=None):

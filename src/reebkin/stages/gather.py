@@ -5,6 +5,8 @@
 * ``sweep``: one row per sweep point with its parameters and summary criteria, and a plot
   of Edist against each swept parameter.
 * ``config``: the run's configuration as YAML, for the report.
+* ``dropped``: per dataset, the cameras the hull stage dropped from frames as inconsistent,
+  from the hull chunk manifests.
 * ``index``: a list of files (path, bytes), e.g. the pictures of a dataset.
 """
 
@@ -20,7 +22,7 @@ _log = logging.getLogger(__name__)
 
 
 def add_arguments(parser):
-    parser.add_argument("kind", choices=("timing", "datasets", "sweep", "config", "index"))
+    parser.add_argument("kind", choices=("timing", "datasets", "sweep", "config", "index", "dropped"))
     parser.add_argument("--inputs", nargs="*", default=[], help="files to gather")
     parser.add_argument("--labels", nargs="*", default=[],
                         help="one label per input (dataset name or sweep point), same order")
@@ -134,6 +136,43 @@ def plot_sweep(path, table, columns):
     plt.close(fig)
 
 
+def dropped_table(inputs, labels):
+    """Cameras dropped from frames as inconsistent, one row per dataset.
+
+    Parameters
+    ----------
+    inputs : list of str
+        Hull chunk manifests (``results/hull/{dataset}/{chunk}.hull.tsv``: frame, kind, path, bytes).
+    labels : list of str
+        The dataset of each manifest, same order.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``dataset, frames, frames_with_drops, cameras_dropped, drops``; ``drops`` lists
+        ``frame:camera`` pairs, space-separated, in frame order.
+    """
+    from ..hull.carve import load_dropped
+
+    if len(labels) != len(inputs):
+        raise ReebkinError(f"gather: {len(inputs)} inputs but {len(labels)} labels; give one label per input")
+    per_dataset = {}
+    for path, label in zip(inputs, labels):
+        manifest = pd.read_csv(path, sep="\t")
+        if not {"frame", "kind", "path"} <= set(manifest.columns):
+            raise ReebkinError(f"{path}: not a chunk manifest (frame, kind, path, bytes); re-run the hull stage")
+        frames = per_dataset.setdefault(label, {})
+        for rec in manifest[manifest["kind"] == "output"].to_dict("records"):
+            frames[int(rec["frame"])] = load_dropped(rec["path"])[0]
+    rows = []
+    for label, frames in per_dataset.items():
+        drops = [f"{frame}:{cam}" for frame in sorted(frames) for cam in frames[frame]]
+        rows.append({"dataset": label, "frames": len(frames),
+                     "frames_with_drops": sum(1 for cams in frames.values() if cams),
+                     "cameras_dropped": len(drops), "drops": " ".join(drops)})
+    return pd.DataFrame(rows, columns=["dataset", "frames", "frames_with_drops", "cameras_dropped", "drops"])
+
+
 def run(args):
     if args.kind == "config":
         import json
@@ -154,6 +193,8 @@ def run(args):
         table = pd.DataFrame({"path": args.inputs, "bytes": [Path(p).stat().st_size for p in args.inputs]})
     elif args.kind == "timing":
         table = timing_table(args.root)
+    elif args.kind == "dropped":
+        table = dropped_table(args.inputs, args.labels)
     elif args.kind == "sweep":
         if not args.sweep_table:
             raise ReebkinError("gather sweep: give --sweep-table config/sweeps/<name>.tsv")

@@ -46,7 +46,7 @@ def _read_masks(pattern, cameras, frame, policy):
 
 
 def run(args):
-    """Carve each frame and write its hull .npz."""
+    """Carve each frame and write its hull .npz (with the cameras dropped from it, if any)."""
     params = from_mapping(HullParams, args.params, where="config key 'hull'")
     cameras = load_calibration(args.dataset / "calibration.json")
     carver = HullCarver(cameras, params=params)
@@ -56,5 +56,6 @@ def run(args):
         masks = _read_masks(args.silhouettes, cameras, frame, params.missing_silhouette)
         hull = carver.carve(masks, frame=frame, method=params.method)
         save_hull(args.output.format(frame=f"{frame:06d}"), hull)
-        log.info("frame %d: %d voxels, %.3f m^3, %.3f s", frame, int(hull.occupancy.sum()), hull.volume,
-                 time.perf_counter() - start)
+        log.info("frame %d: %d voxels, %.3f m^3, %.3f s%s", frame, int(hull.occupancy.sum()), hull.volume,
+                 time.perf_counter() - start,
+                 f", cameras dropped: {', '.join(hull.dropped)}" if hull.dropped else "")
