@@ -318,8 +318,8 @@ properties:
         - drop
         - keep
         description: 'What a camera whose silhouette disagrees with the others in a frame does (alone
-          it carves away more than half of the hull the other cameras agree on, e.g. an empty or wrong
-          mask): drop it for that frame with a warning, or keep it.'
+          it carves away far more of the hull the other cameras agree on than the frame''s median camera,
+          e.g. an empty, shifted or wrong mask): drop it for that frame with a warning, or keep it.'
         default: drop
       min_cameras:
         type: integer

@@ -30,9 +30,9 @@ Inconsistent cameras (``inconsistent_camera: drop``, the default): the
 carving pass also counts, per camera, the voxels that it alone removes from
 the hull of the other cameras (cells wholly rejected by exactly ``k + 1``
 cameras are decided whole, like full cells, so a frame costs one pass). A
-camera whose share of that hull exceeds ``INCONSISTENT_SHARE``
-(:mod:`reebkin.hull.consistency`) is dropped for the frame with a warning and
-the frame is carved again to test the rest; a drop that would leave fewer
+camera whose share of that hull exceeds the frame's median share by more than
+``INCONSISTENT_SHARE`` (:mod:`reebkin.hull.consistency`) is dropped for the
+frame with a warning and the frame is carved again to test the rest; a drop that would leave fewer
 than ``min_cameras`` cameras fails. ``VisualHull.dropped`` records the drops.
 
 The output occupancy is cropped to the occupied voxels plus one empty voxel
@@ -96,8 +96,9 @@ class HullParams:
                                   "projected (same result, slower).", choices=METHODS)
     inconsistent_camera: str = param(
         "drop", "What a camera whose silhouette disagrees with the others in a frame does (alone it "
-                "carves away more than half of the hull the other cameras agree on, e.g. an empty or "
-                "wrong mask): drop it for that frame with a warning, or keep it.",
+                "carves away far more of the hull the other cameras agree on than the frame's median "
+                "camera, e.g. an empty, shifted or wrong mask): drop it for that frame with a warning, "
+                "or keep it.",
         choices=INCONSISTENT_POLICIES)
     min_cameras: int = param(3, "Fewest cameras a frame may be carved with after dropping inconsistent "
                                 "ones; a frame that would need fewer fails.", minimum=1)
