@@ -74,7 +74,7 @@ def _cropped(occupancy, origin, voxel_size):
 
 
 def run(args):
-    """Carve (or read, or voxelise) each frame and write its hull .npz."""
+    """Carve (or read, or voxelise) each frame and write its hull .npz (with the cameras dropped, if any)."""
     params = from_mapping(HullParams, args.params, where="config key 'hull'")
     studio = studio_of(args)
     if studio.input_form in ("volumes", "meshes"):
@@ -106,5 +106,6 @@ def run(args):
         save_hull(args.output.format(frame=f"{frame:06d}"), hull)
         n = int(hull.occupancy.sum())
         voxels += n
-        progress.frame(frame, "%d voxels, %.3f m^3", n, hull.volume)
+        progress.frame(frame, "%d voxels, %.3f m^3%s", n, hull.volume,
+                       f", cameras dropped: {', '.join(hull.dropped)}" if hull.dropped else "")
     progress.done("%d voxels per frame on average", voxels // max(len(args.frames), 1))
