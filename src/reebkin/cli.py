@@ -33,6 +33,8 @@ _COMMANDS = {
     "baseline": ("reebkin.stages.baseline", "per-frame baselines: cylinder model, kimimaro skeleton"),
     "evaluate": ("reebkin.stages.evaluate", "Edist, Vdist and companions against motion capture"),
     "figures": ("reebkin.stages.figures", "figures of the report"),
+    "quality": ("reebkin.stages.quality", "criteria without ground truth: silhouettes, hull, bones, jitter, swaps"),
+    "overlay": ("reebkin.stages.overlay", "a structure over its hull and silhouettes: figure and animation"),
     "gather": ("reebkin.stages.gather", "gather tables across datasets, sweeps and benchmarks"),
     "config": ("reebkin.stages.config", "write the config schema or config/README.md from the parameters"),
 }

@@ -183,6 +183,7 @@ def get_dataset_outputs():
         outputs += expand("results/{dataset}/{name}", dataset=dataset,
                           name=["kinematic_structure.json", "joints.parquet", "skeleton.bvh"])
         outputs += get_evaluation_outputs(dataset)
+        outputs += get_quality_outputs(dataset)
         outputs += expand("results/figures/{dataset}/{kind}.index.tsv", dataset=dataset,
                           kind=["reeb", "segments"])
     return outputs
@@ -225,11 +226,33 @@ def get_final_outputs(wildcards):
     outputs += ["results/tables/timing.tsv", "results/tables/config.yaml"]
     if get_evaluated_datasets():
         outputs.append("results/tables/datasets.tsv")
+    outputs.append("results/tables/quality.tsv")
     outputs += expand("results/sweeps/{sweep}.{ext}", sweep=config.get("sweeps", []), ext=["tsv", "png"])
     return outputs
 
 
 METHODS = ["reebkin", "cylinder", "kimimaro_dense", "kimimaro_budget"]
+
+
+def get_quality_methods(dataset):
+    """Methods judged without ground truth: all of them, as the baselines need only the hulls
+    that every dataset has."""
+    return METHODS
+
+
+def get_quality_outputs(dataset):
+    """Criteria without ground truth of every method, and the overlay figure and animation."""
+    return (expand("results/eval/{dataset}/{method}.quality_summary.tsv", dataset=dataset,
+                   method=get_quality_methods(dataset))
+            + expand("results/figures/{dataset}/overlay.{ext}", dataset=dataset, ext=["png", "gif"]))
+
+
+def get_quality_summaries():
+    return [f"results/eval/{d}/{m}.quality_summary.tsv" for d in config["datasets"] for m in get_quality_methods(d)]
+
+
+def get_quality_labels():
+    return [d for d in config["datasets"] for m in get_quality_methods(d)]
 
 
 def get_method_result(wildcards, method=None):

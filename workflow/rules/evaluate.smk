@@ -114,3 +114,56 @@ rule picture:
         cfg=get_cli_params("picture"),
     shell:
         "reebkin picture --mesh {params.mesh:q} --mu {params.mu:q} --graph {params.graph:q} --params {params.cfg:q} --output {output:q} 2> {log:q}"
+
+
+# Criteria that need no ground truth, for every dataset and method: joints against the
+# silhouettes the hull was carved from, bones against the hull, bone lengths, jitter, swaps.
+rule quality:
+    input:
+        unpack(get_method_result),
+        hulls=get_stage_manifests("hull", "hull"),
+        silhouettes=get_silhouette_inputs,
+        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+    output:
+        frames="results/eval/{dataset}/{method}.quality.tsv",
+        summary="results/eval/{dataset}/{method}.quality_summary.tsv",
+        joints="results/eval/{dataset}/{method}.quality_joints.tsv",
+    log:
+        "logs/eval/{dataset}/{method}.quality.log",
+    conda:
+        "../envs/reebkin.yaml"
+    benchmark:
+        "results/benchmarks/quality/{dataset}/{method}.tsv"
+    wildcard_constraints:
+        method=r"[A-Za-z0-9_]+",
+    params:
+        frames=get_all_frames,
+        hulls=get_frame_pattern("hull", "hull", "npz"),
+        silhouettes=get_silhouette_pattern,
+    shell:
+        "reebkin quality --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --joints {input.joints:q} --structure {input.structure:q} --method {wildcards.method} --frames {params.frames} --frames-table {output.frames:q} --summary {output.summary:q} --joints-table {output.joints:q} 2> {log:q}"
+
+
+rule overlay:
+    input:
+        joints=lambda wildcards: get_method_result(wildcards, "reebkin")["joints"],
+        structure=lambda wildcards: get_method_result(wildcards, "reebkin")["structure"],
+        hulls=get_stage_manifests("hull", "hull"),
+        silhouettes=get_silhouette_inputs,
+        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+    output:
+        png=report("results/figures/{dataset}/overlay.png", caption="../report/overlay.rst", category="Structures", subcategory="{dataset}"),
+        gif=report("results/figures/{dataset}/overlay.gif", caption="../report/overlay_animation.rst", category="Structures", subcategory="{dataset}"),
+    log:
+        "logs/figures/{dataset}/overlay.log",
+    conda:
+        "../envs/reebkin.yaml"
+    benchmark:
+        "results/benchmarks/overlay/{dataset}.tsv"
+    params:
+        hulls=get_frame_pattern("hull", "hull", "npz"),
+        silhouettes=get_silhouette_pattern,
+        frames=lambda wildcards: ",".join(str(f) for f in get_picture_frames(wildcards.dataset)),
+        cfg=get_cli_params("figures"),
+    shell:
+        "reebkin overlay --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --joints {input.joints:q} --structure {input.structure:q} --frames {params.frames} --params {params.cfg:q} --png {output.png:q} --gif {output.gif:q} 2> {log:q}"

@@ -83,3 +83,18 @@ rule segments_index:
         "../envs/reebkin.yaml"
     shell:
         "reebkin gather index --inputs {input:q} --output {output:q} 2> {log:q}"
+
+
+rule quality_table:
+    input:
+        lambda wildcards: get_quality_summaries(),
+    output:
+        report("results/tables/quality.tsv", caption="../report/quality.rst", category="Evaluation"),
+    log:
+        "logs/tables/quality.log",
+    conda:
+        "../envs/reebkin.yaml"
+    params:
+        labels=lambda wildcards: get_quality_labels(),
+    shell:
+        "reebkin gather datasets --inputs {input:q} --labels {params.labels:q} --output {output:q} 2> {log:q}"
