@@ -69,6 +69,12 @@ def test_tiny_run_end_to_end(tmp_path):
     assert sorted(joints["frame"].unique()) == list(range(6))
     assert set(joints["joint"]) == set(names)
     assert (out / "skeleton.bvh").read_text().startswith("HIERARCHY")
+    quality = pd.read_csv(work / "results" / "tables" / "quality.tsv", sep="\t")
+    assert sorted(quality["method"]) == sorted(["reebkin", "cylinder", "kimimaro_dense", "kimimaro_budget"])
+    assert quality["inside_silhouettes_pct"].between(0, 100).all()
+    assert (quality["n_frames"] == 6).all()
+    for name in ("overlay.png", "overlay.gif"):
+        assert (work / "results" / "figures" / "tiny" / name).stat().st_size > 0
 
 
 def test_sweep_points_become_datasets(tmp_path):

@@ -1,9 +1,10 @@
 """Evaluation against motion capture and the two baselines (paper Sec 3.2).
 
 ``criteria`` (Edist, Vdist and companions) and ``cylinder`` (the paper's
-cylinder-model baseline) are imported here; ``skeleton_peer`` (kimimaro) and
-``figures`` (matplotlib) load their heavy libraries lazily, on first use of
-one of their names.
+cylinder-model baseline) are imported here; ``skeleton_peer`` (kimimaro),
+``plausibility`` (criteria without ground truth, OpenCV) and ``figures`` and
+``overlay`` (matplotlib) load their libraries lazily, on first use of one of
+their names.
 """
 
 import importlib
@@ -18,6 +19,13 @@ _LAZY = {
     "skeletonize_hull": "skeleton_peer", "reduce_to_budget": "skeleton_peer",
     "plot_criteria": "figures", "plot_structures": "figures", "animate_structures": "figures",
     "plot_summary_table": "figures",
+    "SILHOUETTE_TOLERANCE_M": "plausibility", "HULL_TOLERANCE_M": "plausibility", "BONE_SAMPLES": "plausibility",
+    "SilhouetteDistance": "plausibility", "silhouette_distance": "plausibility", "silhouette_inside": "plausibility",
+    "HullDistance": "plausibility", "bone_samples": "plausibility", "bone_inside_hull": "plausibility",
+    "acceleration_magnitude": "plausibility", "jitter_rms_acceleration": "plausibility",
+    "left_right_pairs": "plausibility", "left_right_swaps": "plausibility",
+    "branch_colors": "overlay", "spread_cameras": "overlay", "mask_picture": "overlay", "draw_structure": "overlay",
+    "crop_box": "overlay", "plot_overlay": "overlay", "animate_overlay": "overlay",
 }
 
 __all__ = [
