@@ -68,12 +68,12 @@ def studio(tmp_path_factory):
     return root
 
 
-def _quality(root, out, *extra):
+def _quality(root, out, *extra, hulls="hull/{frame}.hull.npz"):
     return main(["quality", "--dataset", str(root / "dataset"), "--silhouettes", str(root / "sil/{camera}/{frame}.png"),
-                 "--hulls", str(root / "hull/{frame}.hull.npz"), "--joints", str(root / "joints.parquet"),
-                 "--structure", str(root / "structure.json"), "--method", "reebkin",
-                 "--frames-table", str(out / "q.tsv"), "--summary", str(out / "s.tsv"),
-                 "--joints-table", str(out / "j.tsv"), *extra])
+                 "--hulls", str(root / hulls), "--methods", "reebkin", "--joints", str(root / "joints.parquet"),
+                 "--structures", str(root / "structure.json"),
+                 "--frames-tables", str(out / "q.tsv"), "--summaries", str(out / "s.tsv"),
+                 "--joints-tables", str(out / "j.tsv"), *extra])
 
 
 def test_quality_tables_have_the_known_answers(studio, tmp_path):
@@ -123,11 +123,32 @@ def test_quality_on_chosen_frames_and_one_line_errors(studio, tmp_path, capsys):
     assert _quality(studio, tmp_path, "--frames", "7") == 2
     err = capsys.readouterr().err
     assert "lacks frame(s) [7]" in err and err.count("\n") == 1
-    assert main(["quality", "--dataset", str(studio / "dataset"), "--silhouettes", str(studio / "sil/{camera}/{frame}.png"),
-                 "--hulls", str(tmp_path / "{frame}.hull.npz"), "--joints", str(studio / "joints.parquet"),
-                 "--structure", str(studio / "structure.json"), "--method", "m",
-                 "--frames-table", str(tmp_path / "q.tsv"), "--summary", str(tmp_path / "s.tsv")]) == 2
+    assert _quality(studio, tmp_path, hulls="nohull/{frame}.hull.npz") == 2
     assert "000000.hull.npz" in capsys.readouterr().err
+
+
+def test_methods_judged_together_match_each_judged_alone(studio, tmp_path):
+    files = []
+    for m in ("a", "b"):
+        files += [str(tmp_path / f"{m}.{kind}.tsv") for kind in ("q", "s", "j")]
+    assert main(["quality", "--dataset", str(studio / "dataset"), "--silhouettes", str(studio / "sil/{camera}/{frame}.png"),
+                 "--hulls", str(studio / "hull/{frame}.hull.npz"), "--methods", "a", "b",
+                 "--joints", *[str(studio / "joints.parquet")] * 2, "--structures", *[str(studio / "structure.json")] * 2,
+                 "--frames-tables", files[0], files[3], "--summaries", files[1], files[4],
+                 "--joints-tables", files[2], files[5]]) == 0
+    assert _quality(studio, tmp_path) == 0
+    for kind in ("q", "s", "j"):
+        alone = pd.read_csv(tmp_path / f"{kind}.tsv", sep="\t").drop(columns="method")
+        for m in ("a", "b"):
+            together = pd.read_csv(tmp_path / f"{m}.{kind}.tsv", sep="\t")
+            assert set(together["method"]) == {m}
+            pd.testing.assert_frame_equal(together.drop(columns="method"), alone)
+
+
+def test_one_file_per_method_or_a_one_line_error(studio, tmp_path, capsys):
+    assert _quality(studio, tmp_path, "--methods", "a", "b") == 2
+    err = capsys.readouterr().err
+    assert "--joints lists 1 files for 2 --methods" in err and err.count("\n") == 1
 
 
 def test_overlay_writes_the_figure_and_the_animation(studio, tmp_path):

@@ -236,7 +236,7 @@ METHODS = ["reebkin", "cylinder", "kimimaro_dense", "kimimaro_budget"]
 
 def get_quality_methods(dataset):
     """Methods judged without ground truth: all of them, as the baselines need only the hulls
-    that every dataset has."""
+    that every dataset has (the quality rule's outputs list METHODS)."""
     return METHODS
 
 

@@ -118,30 +118,31 @@ rule picture:
 
 # Criteria that need no ground truth, for every dataset and method: joints against the
 # silhouettes the hull was carved from, bones against the hull, bone lengths, jitter, swaps.
+# One job judges all methods of a dataset: each frame's masks are read and transformed once.
 rule quality:
     input:
-        unpack(get_method_result),
+        joints=lambda wildcards: [get_method_result(wildcards, m)["joints"] for m in get_quality_methods(wildcards.dataset)],
+        structures=lambda wildcards: [get_method_result(wildcards, m)["structure"] for m in get_quality_methods(wildcards.dataset)],
         hulls=get_stage_manifests("hull", "hull"),
         silhouettes=get_silhouette_inputs,
         dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
     output:
-        frames="results/eval/{dataset}/{method}.quality.tsv",
-        summary="results/eval/{dataset}/{method}.quality_summary.tsv",
-        joints="results/eval/{dataset}/{method}.quality_joints.tsv",
+        frames=expand("results/eval/{{dataset}}/{method}.quality.tsv", method=METHODS),
+        summaries=expand("results/eval/{{dataset}}/{method}.quality_summary.tsv", method=METHODS),
+        joints=expand("results/eval/{{dataset}}/{method}.quality_joints.tsv", method=METHODS),
     log:
-        "logs/eval/{dataset}/{method}.quality.log",
+        "logs/eval/{dataset}/quality.log",
     conda:
         "../envs/reebkin.yaml"
     benchmark:
-        "results/benchmarks/quality/{dataset}/{method}.tsv"
-    wildcard_constraints:
-        method=r"[A-Za-z0-9_]+",
+        "results/benchmarks/quality/{dataset}.tsv"
     params:
+        methods=lambda wildcards: get_quality_methods(wildcards.dataset),
         frames=get_all_frames,
         hulls=get_frame_pattern("hull", "hull", "npz"),
         silhouettes=get_silhouette_pattern,
     shell:
-        "reebkin quality --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --joints {input.joints:q} --structure {input.structure:q} --method {wildcards.method} --frames {params.frames} --frames-table {output.frames:q} --summary {output.summary:q} --joints-table {output.joints:q} 2> {log:q}"
+        "reebkin quality --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --methods {params.methods:q} --joints {input.joints:q} --structures {input.structures:q} --frames {params.frames} --frames-tables {output.frames:q} --summaries {output.summaries:q} --joints-tables {output.joints:q} 2> {log:q}"
 
 
 rule overlay:

@@ -1,13 +1,14 @@
-"""``reebkin quality``: criteria of one method's joints that need no ground truth.
+"""``reebkin quality``: criteria of the methods' joints that need no ground truth.
 
-For every frame of a joints table (any dataset, a user's studio included) the
+For every frame of the joints tables of a dataset's methods (any dataset, a user's studio included) the
 joints are reprojected into every camera and compared with the silhouettes the
 hull was carved from, the bones are sampled against the frame's hull, and over
 the sequence the bone lengths, the joints' accelerations and the left/right
 labels of the limbs are checked (:mod:`reebkin.evaluate.plausibility`).
 
-Writes a per-frame table, a one-row summary (column names carry the units) and
-optionally a per-joint table.
+Writes per method a per-frame table, a one-row summary (column names carry
+the units) and optionally a per-joint table. The methods are judged in one
+pass, so each frame's silhouettes are read and distance-transformed once.
 """
 
 import json
@@ -23,7 +24,7 @@ from ..evaluate.plausibility import (SILHOUETTE_TOLERANCE_M, HullDistance, Silho
                                      acceleration_magnitude, bone_inside_hull, left_right_pairs,
                                      left_right_swaps)
 
-__all__ = ["add_arguments", "run", "load_views", "joints_to_world", "read_masks", "structure_branches", "FRAME_COLUMNS",
+__all__ = ["add_arguments", "run", "load_views", "joints_to_world", "read_masks", "structure_branches", "method_tables", "FRAME_COLUMNS",
            "SUMMARY_COLUMNS", "JOINT_COLUMNS"]
 
 log = logging.getLogger(__name__)
@@ -47,14 +48,18 @@ def add_arguments(parser):
     parser.add_argument("--silhouettes", required=True,
                         help="silhouette path pattern with {camera} and {frame} (those the hull used)")
     parser.add_argument("--hulls", required=True, help="hull .npz path pattern with {frame}")
-    parser.add_argument("--joints", required=True, type=Path, help="joints .parquet of the method")
-    parser.add_argument("--structure", required=True, type=Path, help="structure .json of the method")
-    parser.add_argument("--method", required=True, help="method name written in the tables")
+    parser.add_argument("--methods", required=True, nargs="+", help="method names written in the tables")
+    parser.add_argument("--joints", required=True, nargs="+", type=Path,
+                        help="joints .parquet of each method, same order as --methods")
+    parser.add_argument("--structures", required=True, nargs="+", type=Path,
+                        help="structure .json of each method, same order")
     parser.add_argument("--frames", type=parse_frames, default=None,
-                        help="only these frames (default: every frame of the joints table)")
-    parser.add_argument("--frames-table", required=True, type=Path, help="per-frame criteria .tsv")
-    parser.add_argument("--summary", required=True, type=Path, help="summary .tsv (one row)")
-    parser.add_argument("--joints-table", type=Path, default=None, help="optional per-joint .tsv")
+                        help="only these frames (default: every frame of the first joints table)")
+    parser.add_argument("--frames-tables", required=True, nargs="+", type=Path,
+                        help="per-frame criteria .tsv of each method")
+    parser.add_argument("--summaries", required=True, nargs="+", type=Path, help="summary .tsv (one row) of each method")
+    parser.add_argument("--joints-tables", nargs="*", type=Path, default=[],
+                        help="optional per-joint .tsv of each method")
 
 
 def load_views(dataset_dir):
@@ -132,110 +137,161 @@ def _write_tsv(path, table):
         table.to_csv(tmp, sep="\t", index=False, float_format="%.6g")
 
 
-def run(args):
-    """Compute the criteria of one method and write the tables."""
-    import pandas as pd
-
-    from ..evaluate.criteria import link_length_cv
-    from ..hull.carve import load_hull
+def _load(joints, structure, wanted):
+    """One method's joints on the frames `wanted` (all of its frames when None)."""
     from .evaluate import load_structure
 
-    cameras, fps = load_views(args.dataset)
-    frames, positions, parents, fixed, fixed_parents = load_structure(args.joints, args.structure)
-    if args.frames is not None:
-        wanted = np.asarray(args.frames, dtype=np.int64)
+    frames, positions, parents, fixed, fixed_parents = load_structure(joints, structure)
+    if wanted is not None:
         absent = np.setdiff1d(wanted, frames)
         if absent.size:
-            raise ReebkinError(f"{args.joints}: lacks frame(s) {absent[:5].tolist()} of --frames; "
-                               "choose frames the table has")
+            raise ReebkinError(f"{joints}: lacks frame(s) {absent[:5].tolist()} of --frames; "
+                               "choose frames every table has")
         sel = np.searchsorted(frames, wanted)
         frames, positions, parents = wanted, [positions[i] for i in sel], [parents[i] for i in sel]
         fixed = fixed[sel] if fixed is not None else None
+    n = fixed.shape[1] if fixed is not None else 0
+    return frames, positions, parents, fixed, fixed_parents, structure_branches(structure, n)
 
-    rows, worst_per_joint, missing_masks = [], [], 0
+
+def run(args):
+    """Compute the criteria of every method and write their tables.
+
+    The silhouettes and the hull of a frame are read once and serve every method.
+    """
+    from ..hull.carve import load_hull
+
+    n = len(args.methods)
+    for name in ("joints", "structures", "frames_tables", "summaries"):
+        if len(getattr(args, name)) != n:
+            raise ReebkinError(f"--{name.replace('_', '-')} lists {len(getattr(args, name))} files for {n} "
+                               "--methods; give one per method, same order")
+    if args.joints_tables and len(args.joints_tables) != n:
+        raise ReebkinError(f"--joints-tables lists {len(args.joints_tables)} files for {n} --methods; "
+                           "give one per method or none")
+    cameras, fps = load_views(args.dataset)
+    wanted = None if args.frames is None else np.asarray(args.frames, dtype=np.int64)
+    first = _load(args.joints[0], args.structures[0], wanted)
+    frames = first[0]
+    loaded = [first] + [_load(j, s, frames) for j, s in zip(args.joints[1:], args.structures[1:])]
+
+    worst = [[] for _ in range(n)]
+    bones = [[] for _ in range(n)]
+    missing_masks = 0
     for k, frame in enumerate(frames):
         frame = int(frame)
-        world = joints_to_world(positions[k])
         masks = read_masks(args.silhouettes, cameras, frame)
         missing_masks += sum(m is None for m in masks)
         if all(m is None for m in masks):
             raise ReebkinError(f"{args.silhouettes}: frame {frame} has no silhouette of any camera; "
                                "give the pattern the hull stage used")
-        d = SilhouetteDistance(cameras, masks).distance_m(world)
-        present = np.isfinite(world).all(axis=1)
-        worst = np.where(np.isnan(d), -np.inf, d).max(axis=1, initial=-np.inf)
-        worst = np.where(present, worst, np.nan)
-        worst_per_joint.append(worst)
+        silhouettes = SilhouetteDistance(cameras, masks)
         h = load_hull(args.hulls.format(frame=f"{frame:06d}"))
-        bones = bone_inside_hull(world, parents[k], HullDistance(h.occupancy, h.origin, h.voxel_size))
-        bones = bones[np.isfinite(bones)]
-        rows.append({"frame": frame, "method": args.method, "n_joints": int(len(world)),
-                     "n_absent": int((~present).sum()),
-                     "inside_silhouettes_pct": _pct(worst[present] <= SILHOUETTE_TOLERANCE_M),
-                     "silhouette_distance_max_mm": 1000.0 * float(worst[present].max()) if present.any()
-                     else float("nan"),
-                     "bone_inside_hull_pct": 100.0 * float(bones.mean()) if bones.size else float("nan")})
+        hull = HullDistance(h.occupancy, h.origin, h.voxel_size)
+        for m, (_, positions, parents, *_rest) in enumerate(loaded):
+            world = joints_to_world(positions[k])
+            d = silhouettes.distance_m(world)
+            w = np.where(np.isnan(d), -np.inf, d).max(axis=1, initial=-np.inf)
+            worst[m].append(np.where(np.isfinite(world).all(axis=1), w, np.nan))
+            bones[m].append(bone_inside_hull(world, parents[k], hull))
+    if missing_masks:
+        log.warning("%s: %d silhouettes absent (those cameras were not checked)", args.silhouettes, missing_masks)
+
+    for m, method in enumerate(args.methods):
+        _, _, _, fixed, fixed_parents, branches = loaded[m]
+        table, summary, joints = method_tables(method, frames, worst[m], bones[m], fixed, fixed_parents,
+                                               branches, fps=fps, names=_names(args.structures[m], fixed))
+        _write_tsv(args.frames_tables[m], table)
+        _write_tsv(args.summaries[m], summary)
+        if args.joints_tables:
+            _write_tsv(args.joints_tables[m], joints)
+        s = summary.iloc[0]
+        log.info("%s: %d frames, %.1f %% of joints inside every silhouette, %.1f %% of bone samples inside the "
+                 "hull, bone-length CV %.2f %%, jitter %.0f mm/s^2, %s left/right swaps", method, len(frames),
+                 s["inside_silhouettes_pct"], s["bone_inside_hull_pct"], s["bone_length_cv_pct"],
+                 s["jitter_rms_mm_s2"], s["lr_swaps"])
+
+
+def _names(structure, fixed):
+    if fixed is None:
+        return []
+    return [j["name"] for j in json.loads(Path(structure).read_text())["joints"]]
+
+
+def method_tables(method, frames, worst, bones, fixed, fixed_parents, branches, *, fps, names):
+    """The per-frame, summary and per-joint tables of one method.
+
+    Parameters
+    ----------
+    method : str
+    frames : (F,) int64
+    worst : list of F (J_f,) float64
+        Each joint's distance from its worst camera's silhouette, metres (NaN: absent).
+    bones : list of F (B_f,) float64
+        Share of each bone's samples inside the hull (NaN: an end absent).
+    fixed : (F, J, 3) float64 or None
+        Millimetres in a joint order common to all frames (a fixed structure), else None:
+        the bone lengths, jitter and swaps are then NaN.
+    fixed_parents : (J,) int64 or None
+    branches : sequence of str or None, length J
+    fps : float
+    names : sequence of str, length J (or empty when `fixed` is None)
+
+    Returns
+    -------
+    frames_table, summary, joints_table : pandas.DataFrame
+        Columns :data:`FRAME_COLUMNS`, :data:`SUMMARY_COLUMNS`, :data:`JOINT_COLUMNS`.
+    """
+    import pandas as pd
+
+    from ..evaluate.criteria import link_length_cv
+
+    tol = SILHOUETTE_TOLERANCE_M
+    rows = []
+    for frame, w, b in zip(frames, worst, bones):
+        present, b = w[np.isfinite(w)], b[np.isfinite(b)]
+        rows.append({"frame": int(frame), "method": method, "n_joints": int(len(w)),
+                     "n_absent": int(len(w) - len(present)), "inside_silhouettes_pct": _pct(present <= tol),
+                     "silhouette_distance_max_mm": 1000.0 * float(present.max()) if present.size else np.nan,
+                     "bone_inside_hull_pct": 100.0 * float(b.mean()) if b.size else np.nan})
     table = pd.DataFrame(rows, columns=list(FRAME_COLUMNS))
 
-    cv_pct = jitter = swaps_total = float("nan")
+    cv_pct = jitter = swaps_total = np.nan
     if fixed is not None and len(frames):
         cv = link_length_cv(fixed, fixed_parents)
         cv = cv[np.isfinite(cv)]
-        cv_pct = 100.0 * float(cv.mean()) if cv.size else float("nan")
+        cv_pct = 100.0 * float(cv.mean()) if cv.size else np.nan
         acc = acceleration_magnitude(fixed, frames, fps=fps)
-        with np.errstate(invalid="ignore"):
-            table["jitter_rms_mm_s2"] = [float(np.sqrt(np.mean(a[np.isfinite(a)] ** 2)))
-                                         if np.isfinite(a).any() else np.nan for a in acc]
+        table["jitter_rms_mm_s2"] = [float(np.sqrt(np.mean(a[np.isfinite(a)] ** 2))) if np.isfinite(a).any()
+                                     else np.nan for a in acc]
         finite = acc[np.isfinite(acc)]
-        jitter = float(np.sqrt(np.mean(finite ** 2))) if finite.size else float("nan")
-        pairs, limbs = left_right_pairs(structure_branches(args.structure, fixed.shape[1]))
+        jitter = float(np.sqrt(np.mean(finite ** 2))) if finite.size else np.nan
+        pairs, limbs = left_right_pairs(branches)
         if len(pairs):
             swaps = left_right_swaps(fixed, pairs, limbs)
             table["lr_swaps"] = swaps
             swaps_total = int(swaps.sum())
 
-    joints_all = np.concatenate(worst_per_joint) if worst_per_joint else np.zeros(0)
-    present_all = joints_all[np.isfinite(joints_all)]
-    all_inside = [(w[np.isfinite(w)] <= SILHOUETTE_TOLERANCE_M).all() for w in worst_per_joint]
+    every = np.concatenate(worst) if worst else np.zeros(0)
+    present = every[np.isfinite(every)]
     bone_rows = table["bone_inside_hull_pct"].to_numpy(np.float64)
     summary = pd.DataFrame([{
-        "method": args.method, "n_frames": int(len(frames)),
-        "n_joints": int(table["n_joints"].max()) if len(table) else 0,
-        "absent_joints_pct": 100.0 * (1.0 - present_all.size / joints_all.size) if joints_all.size else float("nan"),
-        "inside_silhouettes_pct": _pct(present_all <= SILHOUETTE_TOLERANCE_M),
-        "frames_all_inside_pct": _pct(all_inside),
-        "silhouette_distance_p95_mm": 1000.0 * float(np.percentile(present_all, 95)) if present_all.size
-        else float("nan"),
-        "bone_inside_hull_pct": float(np.nanmean(bone_rows)) if np.isfinite(bone_rows).any() else float("nan"),
+        "method": method, "n_frames": int(len(frames)), "n_joints": int(table["n_joints"].max()) if len(table) else 0,
+        "absent_joints_pct": 100.0 * (1.0 - present.size / every.size) if every.size else np.nan,
+        "inside_silhouettes_pct": _pct(present <= tol),
+        "frames_all_inside_pct": _pct([(w[np.isfinite(w)] <= tol).all() for w in worst]),
+        "silhouette_distance_p95_mm": 1000.0 * float(np.percentile(present, 95)) if present.size else np.nan,
+        "bone_inside_hull_pct": float(np.nanmean(bone_rows)) if np.isfinite(bone_rows).any() else np.nan,
         "bone_length_cv_pct": cv_pct, "jitter_rms_mm_s2": jitter, "lr_swaps": swaps_total,
     }], columns=list(SUMMARY_COLUMNS))
-    _write_tsv(args.frames_table, table)
-    _write_tsv(args.summary, summary)
-    if args.joints_table is not None:
-        _write_tsv(args.joints_table, _joint_table(args, fixed, worst_per_joint))
-    if missing_masks:
-        log.warning("%s: %d silhouettes absent (those cameras were not checked)", args.silhouettes, missing_masks)
-    s = summary.iloc[0]
-    log.info("%s: %d frames, %.1f %% of joints inside every silhouette, %.1f %% of bone samples inside the hull, "
-             "bone-length CV %.2f %%, jitter %.0f mm/s^2, %s left/right swaps", args.method, len(frames),
-             s["inside_silhouettes_pct"], s["bone_inside_hull_pct"], s["bone_length_cv_pct"],
-             s["jitter_rms_mm_s2"], s["lr_swaps"])
 
-
-def _joint_table(args, fixed, worst_per_joint):
-    """Per joint of a fixed structure: how often and how far it leaves the silhouettes."""
-    import pandas as pd
-
-    if fixed is None or not worst_per_joint:
-        return pd.DataFrame(columns=list(JOINT_COLUMNS))
-    names = [j["name"] for j in json.loads(Path(args.structure).read_text())["joints"]]
-    branches = structure_branches(args.structure, len(names))
-    worst = np.stack(worst_per_joint)
-    rows = []
-    for j, name in enumerate(names):
-        w = worst[:, j][np.isfinite(worst[:, j])]
-        rows.append({"method": args.method, "joint": name, "branch": branches[j] or "",
-                     "inside_silhouettes_pct": _pct(w <= SILHOUETTE_TOLERANCE_M),
-                     "silhouette_distance_median_mm": 1000.0 * float(np.median(w)) if w.size else float("nan"),
-                     "silhouette_distance_max_mm": 1000.0 * float(w.max()) if w.size else float("nan")})
-    return pd.DataFrame(rows, columns=list(JOINT_COLUMNS))
+    joint_rows = []
+    if fixed is not None and worst:
+        stacked = np.stack(worst)
+        for j, name in enumerate(names):
+            w = stacked[:, j][np.isfinite(stacked[:, j])]
+            joint_rows.append({"method": method, "joint": name, "branch": branches[j] or "",
+                               "inside_silhouettes_pct": _pct(w <= tol),
+                               "silhouette_distance_median_mm": 1000.0 * float(np.median(w)) if w.size else np.nan,
+                               "silhouette_distance_max_mm": 1000.0 * float(w.max()) if w.size else np.nan})
+    return table, summary, pd.DataFrame(joint_rows, columns=list(JOINT_COLUMNS))
