@@ -117,3 +117,57 @@ rule picture:
         cfg=get_cli_params("picture"),
     shell:
         "reebkin picture --mesh {params.mesh:q} --mu {params.mu:q} --graph {params.graph:q} --params {params.cfg:q} --output {output:q} 2> {log:q}"
+
+
+# Criteria that need no ground truth, for every dataset and method: joints against the
+# silhouettes the hull was carved from, bones against the hull, bone lengths, jitter, swaps.
+# One job judges all methods of a dataset: each frame's masks are read and transformed once.
+rule quality:
+    input:
+        joints=lambda wildcards: [get_method_result(wildcards, m)["joints"] for m in get_quality_methods(wildcards.dataset)],
+        structures=lambda wildcards: [get_method_result(wildcards, m)["structure"] for m in get_quality_methods(wildcards.dataset)],
+        hulls=get_stage_manifests("hull", "hull"),
+        silhouettes=get_silhouette_inputs,
+        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+    output:
+        frames=expand("results/eval/{{dataset}}/{method}.quality.tsv", method=METHODS),
+        summaries=expand("results/eval/{{dataset}}/{method}.quality_summary.tsv", method=METHODS),
+        joints=expand("results/eval/{{dataset}}/{method}.quality_joints.tsv", method=METHODS),
+    log:
+        "logs/eval/{dataset}/quality.log",
+    conda:
+        "../envs/reebkin.yaml"
+    benchmark:
+        "results/benchmarks/quality/{dataset}.tsv"
+    params:
+        methods=lambda wildcards: get_quality_methods(wildcards.dataset),
+        frames=get_all_frames,
+        hulls=get_frame_pattern("hull", "hull", "npz"),
+        silhouettes=get_silhouette_pattern,
+    shell:
+        "reebkin quality --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --methods {params.methods:q} --joints {input.joints:q} --structures {input.structures:q} --frames {params.frames} --frames-tables {output.frames:q} --summaries {output.summaries:q} --joints-tables {output.joints:q} 2> {log:q}"
+
+
+rule overlay:
+    input:
+        joints=lambda wildcards: get_method_result(wildcards, "reebkin")["joints"],
+        structure=lambda wildcards: get_method_result(wildcards, "reebkin")["structure"],
+        hulls=get_stage_manifests("hull", "hull"),
+        silhouettes=get_silhouette_inputs,
+        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+    output:
+        png=report("results/figures/{dataset}/overlay.png", caption="../report/overlay.rst", category="Structures", subcategory="{dataset}"),
+        gif=report("results/figures/{dataset}/overlay.gif", caption="../report/overlay_animation.rst", category="Structures", subcategory="{dataset}"),
+    log:
+        "logs/figures/{dataset}/overlay.log",
+    conda:
+        "../envs/reebkin.yaml"
+    benchmark:
+        "results/benchmarks/overlay/{dataset}.tsv"
+    params:
+        hulls=get_frame_pattern("hull", "hull", "npz"),
+        silhouettes=get_silhouette_pattern,
+        frames=lambda wildcards: ",".join(str(f) for f in get_picture_frames(wildcards.dataset)),
+        cfg=get_cli_params("figures"),
+    shell:
+        "reebkin overlay --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --joints {input.joints:q} --structure {input.structure:q} --frames {params.frames} --params {params.cfg:q} --png {output.png:q} --gif {output.gif:q} 2> {log:q}"
