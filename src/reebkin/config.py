@@ -11,6 +11,7 @@ import dataclasses
 import importlib
 
 from .params import dataclass_schema, field_schema, from_mapping, param
+from .synth.builds import BODIES
 
 __all__ = ["SECTIONS", "DatasetSource", "ExecutionParams", "section_class", "section_params",
            "config_schema", "config_readme"]
@@ -57,6 +58,12 @@ class DatasetSource:
     fps: float = param(30.0, "Frame rate the clip is resampled to.", exclusive_minimum=0.0)
     start: int = param(0, "First frame (after resampling) kept.", minimum=0)
     max_frames: int = param(0, "At most this many frames (0: all).", minimum=0)
+    body: str = param("adult", "CG body the motion is applied to (kinds 'deepmimic' and 'bvh'): 'adult' "
+                      "(the project's body), 'child' (re-proportioned skeleton, 1.2 m, head 1/5.5 of "
+                      "the height, shorter limbs; the ground truth is the new skeleton's joints), "
+                      "'heavy' (thicker limbs and torso, a belly), 'dress' (a skirt joining the legs "
+                      "down to the knees), 'loose_top' (a shirt filling the armpits) or 'long_hair' "
+                      "(hair from the back of the head to the shoulder blades).", choices=BODIES)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,8 +107,9 @@ def config_schema():
         "sweeps": {"type": "array", "items": {"type": "string", "pattern": "^[A-Za-z0-9_-]+$"},
                    "default": [],
                    "description": "Parameter sweeps to run: names of tables config/sweeps/<name>.tsv "
-                                  "whose columns are dotted keys (hull.voxel_mm) and rows the values; "
-                                  "each row is run on the first dataset."},
+                                  "whose columns are dotted keys (hull.voxel_mm, or source.body for a key "
+                                  "of the dataset's source) and rows the values; each row is run on the "
+                                  "first dataset."},
     }
     for name in SECTIONS:
         properties[name] = dataclass_schema(section_class(name))

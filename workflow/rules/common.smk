@@ -73,7 +73,9 @@ def get_cli_params(section):
 
 
 def get_source(dataset):
-    return config["datasets"][get_variant(dataset)[0]]
+    """A dataset's source; a sweep's 'source.<key>' columns (source.body) override its keys."""
+    base, overrides = get_variant(dataset)
+    return {**config["datasets"][base], **overrides.get("source", {})}
 
 
 def get_motion_file(wildcards):
@@ -91,7 +93,7 @@ def get_dataset_dir(dataset):
     if is_studio(dataset):
         return get_source(dataset)["path"]
     base, overrides = get_variant(dataset)
-    return f"resources/datasets/{dataset if 'synth' in overrides else base}"
+    return f"resources/datasets/{dataset if 'synth' in overrides or 'source' in overrides else base}"
 
 
 def get_dataset_info(dataset):

@@ -60,6 +60,22 @@ properties:
           minimum: 0
           description: 'At most this many frames (0: all).'
           default: 0
+        body:
+          type: string
+          enum:
+          - adult
+          - child
+          - heavy
+          - dress
+          - loose_top
+          - long_hair
+          description: 'CG body the motion is applied to (kinds ''deepmimic'' and ''bvh''): ''adult''
+            (the project''s body), ''child'' (re-proportioned skeleton, 1.2 m, head 1/5.5 of the height,
+            shorter limbs; the ground truth is the new skeleton''s joints), ''heavy'' (thicker limbs and
+            torso, a belly), ''dress'' (a skirt joining the legs down to the knees), ''loose_top'' (a
+            shirt filling the armpits) or ''long_hair'' (hair from the back of the head to the shoulder
+            blades).'
+          default: adult
     description: 'Datasets to process: name -> source.'
     default:
       walk:
@@ -73,7 +89,8 @@ properties:
       pattern: ^[A-Za-z0-9_-]+$
     default: []
     description: 'Parameter sweeps to run: names of tables config/sweeps/<name>.tsv whose columns are
-      dotted keys (hull.voxel_mm) and rows the values; each row is run on the first dataset.'
+      dotted keys (hull.voxel_mm, or source.body for a key of the dataset''s source) and rows the values;
+      each row is run on the first dataset.'
   synth:
     type: object
     description: 'Synthetic dataset: CG body, virtual camera ring, rendering and video encoding.'

@@ -15,8 +15,8 @@ import logging
 
 import numpy as np
 
-__all__ = ["BodyModel", "BodySurface", "BODY_PARTS", "BODY_ROLES", "body_surface", "mesh_edges_closed",
-           "stick_figure"]
+__all__ = ["BodyModel", "BodySurface", "BODY_PARTS", "BODY_ROLES", "HEAD_HALF_HEIGHT", "body_surface",
+           "mesh_edges_closed", "stick_figure"]
 
 log = logging.getLogger(__name__)
 
@@ -27,7 +27,7 @@ BODY_ROLES = ("pelvis", "chest", "neck", "head_top",
 
 #: Body part of each surface vertex (index into this tuple), for per-part colours.
 BODY_PARTS = ("head", "neck", "chest", "abdomen", "pelvis", "upper_arm", "forearm", "hand",
-              "thigh", "shank", "foot")
+              "thigh", "shank", "foot", "hair", "skirt")
 
 # Proportions of the CG body, as fractions of rest bone lengths. They give an
 # adult silhouette for both the DeepMimic humanoid and CMU skeletons.
@@ -37,7 +37,8 @@ _ARM_TOP, _ELBOW = 0.16, 0.12            # x upper-arm length
 _WRIST = 0.11                            # x forearm length
 _HAND_LENGTH = 0.55                      # x forearm length, when the skeleton has no hand bone
 _NECK = 0.15                             # x shoulder width
-_HEAD_HALF_HEIGHT = 0.42                 # x neck-to-head-top distance
+#: Half height of the head ellipsoid over the neck-to-head-top distance.
+HEAD_HALF_HEIGHT = 0.42
 _HEAD_WIDTH, _HEAD_DEPTH = 0.66, 0.82    # x head half height
 _CHEST_ARM_GAP = 1.4                     # chest half width = half shoulder width - this x arm radius
 _CHEST_DEPTH, _ABDOMEN_WIDTH, _ABDOMEN_DEPTH = 0.8, 0.95, 0.78
@@ -87,6 +88,12 @@ class BodyModel:
         Smooth-union radius ``k`` of the polynomial smooth minimum, metres.
     girth : float
         Scale of all radii (1 = default proportions).
+    build : str
+        Body variant, one of :data:`reebkin.synth.builds.BODIES`: ``"heavy"``
+        thickens the body, ``"dress"``, ``"loose_top"`` and ``"long_hair"`` add
+        clothes or hair; ``"adult"`` and ``"child"`` are the plain body (a
+        child differs by its skeleton, see
+        :func:`reebkin.synth.builds.body_motion`).
 
     Notes
     -----
@@ -110,7 +117,9 @@ class BodyModel:
     (True, 3)
     """
 
-    def __init__(self, rest_positions, roles, *, voxel_size, blend, girth):
+    def __init__(self, rest_positions, roles, *, voxel_size, blend, girth, build="adult"):
+        from .builds import BODIES
+
         rest = np.asarray(rest_positions, dtype=np.float64)
         missing = [r for r in BODY_ROLES if r not in roles]
         if missing:
@@ -119,6 +128,9 @@ class BodyModel:
             raise ValueError(f"rest_positions must be (J, 3), got {rest.shape}")
         if voxel_size <= 0 or blend < 0 or girth <= 0:
             raise ValueError("voxel_size and girth must be positive, blend non-negative")
+        if build not in BODIES:
+            raise ValueError(f"build {build!r}: choose one of {', '.join(BODIES)}")
+        self.build = build
         self.roles = {r: int(roles[r]) for r in BODY_ROLES}
         self.voxel_size = float(voxel_size)
         self.blend = float(blend)
@@ -148,7 +160,7 @@ class BodyModel:
         chest_w = max(0.5 * shoulder_width - _CHEST_ARM_GAP * arm, 0.25 * shoulder_width)
         spine = length("chest", "pelvis")
         upper_spine = float(np.linalg.norm(0.5 * (p["l_shoulder"] + p["r_shoulder"]) - p["chest"]))
-        head = _HEAD_HALF_HEIGHT * length("head_top", "neck")
+        head = HEAD_HALF_HEIGHT * length("head_top", "neck")
         hip_half = 0.5 * length("l_hip", "r_hip")
         radii["torso"] = {
             "chest": (chest_w, 0.7 * upper_spine, _CHEST_DEPTH * chest_w),
@@ -158,6 +170,10 @@ class BodyModel:
             "yoke": (1.25 * g * _NECK * shoulder_width, 0.95 * arm),
             "head": (_HEAD_WIDTH * head, head, _HEAD_DEPTH * head),
         }
+        if self.build == "heavy":
+            from .builds import thicken_radii
+
+            thicken_radii(radii)
         # Feet: heel and toe points in a frame that follows the shank and the toe joint.
         foot = {}
         for side in "lr":
@@ -216,7 +232,10 @@ class BodyModel:
         chest_axes = _frame(p["l_shoulder"] - p["r_shoulder"], shoulders - p["chest"])
         ellipsoid(p["chest"] + 0.4 * (shoulders - p["chest"]), chest_axes, t["chest"], "chest")
         belly_axes = _frame(p["l_shoulder"] - p["r_shoulder"], p["chest"] - p["pelvis"])
-        ellipsoid(p["pelvis"] + 0.6 * (p["chest"] - p["pelvis"]), belly_axes, t["abdomen"], "abdomen")
+        belly = p["pelvis"] + 0.6 * (p["chest"] - p["pelvis"])
+        if "belly_forward" in t:
+            belly = belly + t["belly_forward"] * belly_axes[2]
+        ellipsoid(belly, belly_axes, t["abdomen"], "abdomen")
         pelvis_axes = _frame(p["l_hip"] - p["r_hip"], p["chest"] - p["pelvis"])
         ellipsoid(hips + 0.15 * t["pelvis"][1] * pelvis_axes[1], pelvis_axes, t["pelvis"], "pelvis")
         head_axes = _frame(p["l_shoulder"] - p["r_shoulder"], p["head_top"] - p["neck"])
@@ -226,6 +245,11 @@ class BodyModel:
         cone(neck_base, head_centre, t["neck"], t["neck"], "neck")
         for side in "lr":  # trapezius and deltoid: the slope from the neck to each shoulder
             cone(neck_base, p[f"{side}_shoulder"], t["yoke"][0], t["yoke"][1], "chest")
+        if self.build == "long_hair":
+            from .builds import hair_cone
+
+            hair = hair_cone(p, head_axes, chest_axes, self._radii)
+            cone(hair[:3], hair[3:6], hair[6], hair[7], "hair")
         forward = np.cross(pelvis_axes[0], pelvis_axes[1])
         for side in "lr":
             r = self._radii[side]
@@ -250,6 +274,60 @@ class BodyModel:
         return (np.array(cones), np.array(cone_part, dtype=np.int64),
                 np.array(ells), np.array(ell_part, dtype=np.int64))
 
+    def triangles(self, positions):
+        """Rounded triangles (clothes) of the body posed at `positions`.
+
+        Parameters
+        ----------
+        positions : (J, 3) float64
+
+        Returns
+        -------
+        triangles : (t, 10) float64
+            ``a (3), b (3), c (3), r``; none (t = 0) but for the dress and
+            the loose top.
+        triangle_part : (t,) int64
+        """
+        from .builds import garment_triangles
+
+        x = np.asarray(positions, dtype=np.float64)
+        tris, names = garment_triangles(self.build, {r: x[i] for r, i in self.roles.items()}, self._radii)
+        return tris, np.array([BODY_PARTS.index(n) for n in names], dtype=np.int64)
+
+    def distance(self, positions, points):
+        """Signed distance field of the posed body at arbitrary points.
+
+        Parameters
+        ----------
+        positions : (J, 3) float64
+        points : (n, 3) float64
+            World metres.
+
+        Returns
+        -------
+        (n,) float64
+            Negative inside. The smooth union of every primitive, as
+            :meth:`field` samples it on its grid.
+
+        Examples
+        --------
+        >>> rest, roles = stick_figure()
+        >>> model = BodyModel(rest, roles, voxel_size=0.02, blend=0.015, girth=1.0)
+        >>> [bool(d < 0) for d in model.distance(rest, [[0, 1.1, 0], [0.5, 1.1, 0]])]
+        [True, False]
+        """
+        from .builds import triangle_sdf
+
+        q = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        cones, _, ells, _ = self.primitives(positions)
+        tris, _ = self.triangles(positions)
+        px, py, pz = (q[:, i].astype(np.float32) for i in range(3))
+        d = np.full(len(q), _FAR, dtype=np.float32)
+        for sdf, prims in ((_cone_sdf, cones), (_ellipsoid_sdf, ells), (triangle_sdf, tris)):
+            for prim in prims:
+                d = _smooth_min(d, sdf(prim, px, py, pz), self.blend)
+        return d.astype(np.float64)
+
     def bounds(self, positions):
         """Box around every primitive of the body posed at `positions`.
 
@@ -270,8 +348,11 @@ class BodyModel:
         >>> bool(box[0, 1] >= 0.0 and box[1, 1] == 1.7)
         True
         """
+        from .builds import triangle_boxes
+
         cones, _, ells, _ = self.primitives(positions)
-        boxes = np.concatenate([_cone_boxes(cones), _ellipsoid_boxes(ells)])
+        boxes = np.concatenate([_cone_boxes(cones), _ellipsoid_boxes(ells),
+                                triangle_boxes(self.triangles(positions)[0])])
         return np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
 
     def field(self, positions):
@@ -288,10 +369,13 @@ class BodyModel:
         origin : (3,) float64
             World position of voxel ``[0, 0, 0]``.
         """
+        from .builds import triangle_boxes, triangle_sdf
+
         cones, _, ells, _ = self.primitives(positions)
+        tris, _ = self.triangles(positions)
         h = self.voxel_size
-        cone_boxes, ell_boxes = _cone_boxes(cones), _ellipsoid_boxes(ells)
-        boxes = np.concatenate([cone_boxes, ell_boxes])
+        cone_boxes, ell_boxes, tri_boxes = _cone_boxes(cones), _ellipsoid_boxes(ells), triangle_boxes(tris)
+        boxes = np.concatenate([cone_boxes, ell_boxes, tri_boxes])
         lo = np.floor(boxes[:, 0].min(axis=0) / h) - _PAD_VOXELS
         hi = np.ceil(boxes[:, 1].max(axis=0) / h) + _PAD_VOXELS
         origin = lo * h
@@ -301,7 +385,8 @@ class BodyModel:
         # A primitive changes the smooth union only where it is closer than `blend`
         # to the running minimum, so it is evaluated in its own box grown by that much.
         grow = self.blend + 2 * h
-        for kind, prims, prim_boxes in (("cone", cones, cone_boxes), ("ellipsoid", ells, ell_boxes)):
+        for sdf_of, prims, prim_boxes in ((_cone_sdf, cones, cone_boxes), (_ellipsoid_sdf, ells, ell_boxes),
+                                          (triangle_sdf, tris, tri_boxes)):
             for prim, box in zip(prims, prim_boxes):
                 i0 = np.clip(np.floor((box[0] - grow - origin) / h).astype(np.int64), 0, shape - 1)
                 i1 = np.clip(np.ceil((box[1] + grow - origin) / h).astype(np.int64) + 1, 1, shape)
@@ -309,8 +394,7 @@ class BodyModel:
                 px = axes[0][sl[0], None, None]
                 py = axes[1][None, sl[1], None]
                 pz = axes[2][None, None, sl[2]]
-                d = _cone_sdf(prim, px, py, pz) if kind == "cone" else _ellipsoid_sdf(prim, px, py, pz)
-                sdf[sl] = _smooth_min(sdf[sl], d, self.blend)
+                sdf[sl] = _smooth_min(sdf[sl], sdf_of(prim, px, py, pz), self.blend)
         return sdf, origin
 
     def pose(self, positions):
@@ -348,10 +432,14 @@ class BodyModel:
         return BodySurface(verts, faces, normals, self._vertex_part(positions, verts))
 
     def _vertex_part(self, positions, vertices):
+        from .builds import triangle_sdf
+
         cones, cone_part, ells, ell_part = self.primitives(positions)
+        tris, tri_part = self.triangles(positions)
         px, py, pz = (vertices[:, i].astype(np.float32) for i in range(3))
-        d = [_cone_sdf(c, px, py, pz) for c in cones] + [_ellipsoid_sdf(e, px, py, pz) for e in ells]
-        return np.concatenate([cone_part, ell_part])[np.argmin(np.stack(d), axis=0)]
+        d = ([_cone_sdf(c, px, py, pz) for c in cones] + [_ellipsoid_sdf(e, px, py, pz) for e in ells]
+             + [triangle_sdf(t, px, py, pz) for t in tris])
+        return np.concatenate([cone_part, ell_part, tri_part])[np.argmin(np.stack(d), axis=0)]
 
     def rest_height(self):
         """Standing height of the body in the rest pose, head top to sole, metres.
@@ -362,7 +450,7 @@ class BodyModel:
         return float(v[:, 1].max() - v[:, 1].min())
 
 
-def body_surface(rest_positions, roles, positions, *, voxel_size, blend, girth):
+def body_surface(rest_positions, roles, positions, *, voxel_size, blend, girth, build="adult"):
     """One-shot :meth:`BodyModel.pose`: the body surface at `positions`.
 
     Examples
@@ -372,7 +460,8 @@ def body_surface(rest_positions, roles, positions, *, voxel_size, blend, girth):
     >>> bool(s.vertices[:, 1].max() > 1.5)
     True
     """
-    return BodyModel(rest_positions, roles, voxel_size=voxel_size, blend=blend, girth=girth).pose(positions)
+    return BodyModel(rest_positions, roles, voxel_size=voxel_size, blend=blend, girth=girth,
+                     build=build).pose(positions)
 
 
 def mesh_edges_closed(faces):

@@ -152,13 +152,14 @@ def _reach(model, motion):
     return boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
 
 
-def _studio(motion, params, seed):
+def _studio(motion, params, seed, body):
     """The CG body, the placed motion, the cameras and the renderer of a dataset.
 
     Returns
     -------
     motion : reebkin.mocap.Motion
-        `motion` placed by :func:`place_motion`.
+        `motion` as `body` performs it (:func:`reebkin.synth.builds.body_motion`),
+        placed by :func:`place_motion`.
     model : reebkin.synth.body.BodyModel
     rest : (J, 3) float64
         Rest joint positions of the skeleton.
@@ -168,12 +169,14 @@ def _studio(motion, params, seed):
     from ..mocap import rest_positions
     from ..mocap.groundtruth import body_parts
     from .body import BodyModel
+    from .builds import body_motion
     from .render import Renderer
     from .studio import make_studio
 
+    motion = body_motion(motion, body)
     rest = rest_positions(motion.skeleton)
     model = BodyModel(rest, body_parts(motion.skeleton), voxel_size=params.body_voxel_size,
-                      blend=params.body_blend, girth=params.body_girth)
+                      blend=params.body_blend, girth=params.body_girth, build=body)
     motion = place_motion(motion, model)
     lo, hi = _reach(model, motion)
     lo, hi = lo - params.volume_margin, hi + params.volume_margin
@@ -217,7 +220,9 @@ def synthesise_dataset(out_dir, *, name, source, params, seed):
     ``groundtruth/{joints.parquet, skeleton.json, subject.json, masks/{cam}/{frame}.png}``.
     The background plates are passed through the video codec like the takes.
     The subject's height (head top to sole, Sec 3.2 quotes 1800 mm for the
-    paper's subject) is measured on the rest-pose CG body.
+    paper's subject) is measured on the rest-pose CG body. The source's
+    ``body`` chooses the body variant (:mod:`reebkin.synth.builds`); the
+    ground truth is the skeleton that body is posed on.
 
     Examples
     --------
@@ -237,8 +242,8 @@ def synthesise_dataset(out_dir, *, name, source, params, seed):
         params = from_mapping(SynthParams, params, where="synth --params")
     out_dir = Path(out_dir)
     motion, resolved = load_source_motion(source)
+    motion, model, rest, cameras, renderer = _studio(motion, params, seed, resolved["body"])
     skeleton = motion.skeleton
-    motion, model, rest, cameras, renderer = _studio(motion, params, seed)
     rest_surface = model.pose(rest)
     height_mm = 1000.0 * float(rest_surface.vertices[:, 1].max() - rest_surface.vertices[:, 1].min())
     sole = rest_surface.vertices[:, 1].min()
@@ -275,8 +280,8 @@ def synthesise_dataset(out_dir, *, name, source, params, seed):
             "rest_joints": {n: [1000.0 * (x - (0.0, sole, 0.0)[i]) for i, x in enumerate(p)]
                             for n, p in zip(skeleton.names, rest)},
             "source": resolved,
-            "body": {"voxel_size_m": params.body_voxel_size, "blend_m": params.body_blend,
-                     "girth": params.body_girth},
+            "body": {"build": resolved["body"], "voxel_size_m": params.body_voxel_size,
+                     "blend_m": params.body_blend, "girth": params.body_girth},
         })
         write_json(tmp / "dataset.json", {
             "name": name, "fps": float(motion.fps), "frames": frames, "cameras": cam_ids, "source": resolved,
