@@ -179,3 +179,32 @@ def test_foot_follows_a_flexed_ankle(flex_deg):
     assert gap.min() < 1.5 * voxel
     along = (feet - pose[a]) @ (pose[t] - pose[a]) / np.linalg.norm(pose[t] - pose[a])
     assert along.max() == pytest.approx(np.linalg.norm(d), abs=1.5 * voxel)
+
+
+def test_adult_body_is_the_previous_code_s(walk):
+    # Measured with the body code before the variants were added (commit 34d80b1): the adult
+    # body must not change by a bit.
+    motion, _, _, model = walk
+    assert model.build == "adult"
+    sdf, origin = model.field(motion.positions[10])
+    assert sdf.shape == (33, 115, 51)
+    np.testing.assert_array_equal(origin, [0.15, -0.045, -0.375])
+    assert float(sdf.astype(np.float64).sum()) == 102395.7378947844
+    assert int((sdf < 0).sum()) == 13006
+    s = model.pose(motion.positions[10])
+    assert (len(s.vertices), len(s.faces)) == (8804, 17604)
+    assert float(s.vertices.sum()) == 10736.273122515679
+    assert _signed_volume(s.vertices, s.faces) == pytest.approx(0.043196926921777457, rel=1e-12)
+
+
+def test_distance_agrees_with_the_field(walk):
+    motion, _, _, model = walk
+    sdf, origin = model.field(motion.positions[5])
+    rng = np.random.default_rng(0)
+    idx = np.stack([rng.integers(0, n, 2000) for n in sdf.shape], axis=1)
+    d = model.distance(motion.positions[5], origin + idx * model.voxel_size)
+    # The field evaluates each primitive only in its box grown by blend + 2 voxels, so it is exact
+    # wherever it is below that.
+    near = sdf[tuple(idx.T)] < model.blend + 2 * model.voxel_size - 1e-3
+    assert near.sum() > 100
+    np.testing.assert_allclose(d[near], sdf[tuple(idx.T)][near], atol=1e-5)
