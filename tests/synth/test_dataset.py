@@ -159,3 +159,28 @@ def test_same_inputs_give_identical_files(tiny, tmp_path):
     assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
     for rel in files:
         assert (tiny / rel).read_bytes() == (again / rel).read_bytes(), rel
+
+
+def test_child_body_dataset_has_its_own_skeleton(tmp_path):
+    from reebkin.mocap import Skeleton, forward_kinematics, load_deepmimic, local_rotations
+
+    out = tmp_path / "child"
+    synthesise_dataset(out, name="child", source={**SOURCE, "body": "child"},
+                       params=from_mapping(SynthParams, TINY, where="t"), seed=0)
+    subject = json.loads((out / "groundtruth" / "subject.json").read_text())
+    assert subject["source"]["body"] == "child" and subject["body"]["build"] == "child"
+    assert 1100 <= subject["height_mm"] <= 1300
+    # The ground truth joints are the forward kinematics of the skeleton written beside them.
+    sk = json.loads((out / "groundtruth" / "skeleton.json").read_text())
+    skeleton = Skeleton(sk["names"], sk["parents"], sk["offsets_m"])
+    joints = pd.read_parquet(out / "groundtruth" / "joints.parquet")
+    xyz = joints[["x_mm", "y_mm", "z_mm"]].to_numpy().reshape(3, skeleton.n_joints, 3) / 1000.0
+    walk = load_deepmimic("walk")
+    local = local_rotations(walk.skeleton, walk.rotations[:3])
+    positions, _ = forward_kinematics(skeleton, xyz[:, 0], local)
+    np.testing.assert_allclose(positions, xyz, atol=1e-9)
+
+
+def test_unknown_body_is_a_one_line_error():
+    with pytest.raises(ReebkinError, match="body"):
+        load_source_motion({**SOURCE, "body": "giant"})

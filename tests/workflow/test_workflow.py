@@ -84,3 +84,15 @@ def test_missing_sweep_table_is_a_one_line_error(tmp_path):
     res = _snakemake("-n", "--cores", "1", "--config", "sweeps=[nosuch]", cwd=tmp_path)
     assert res.returncode != 0
     assert "config/sweeps/nosuch.tsv not found" in res.stdout + res.stderr
+
+
+def test_body_sweep_overrides_the_source(tmp_path):
+    shutil.copytree(ROOT / "config", tmp_path / "config")
+    res = _snakemake("-n", "-p", "--cores", "1", "--config", "sweeps=[body]", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr + res.stdout
+    for body in ("adult", "child", "heavy", "dress", "loose_top", "long_hair"):
+        point = f"walk@body@source__body~{body}"
+        assert f"dataset={point}" in res.stdout
+        # Each point is synthesised on its own body, into its own dataset directory.
+        assert f'"body": "{body}"' in res.stdout
+        assert f"resources/datasets/{point}" in res.stdout
