@@ -63,7 +63,9 @@ def row(dataset, results, resources):
     if not all(p.is_file() for p in paths.values()):
         return None
     s = {m: _summary(p) for m, p in paths.items()}
-    source, height = _source(Path(resources) / dataset.split("@")[0])
+    # A sweep point that changes the synthesis has its own dataset; the others share their base's.
+    own = Path(resources) / dataset
+    source, height = _source(own if own.is_dir() else Path(resources) / dataset.split("@")[0])
     r = s["reebkin"]
     if not height == height:
         height = 100.0 * r["edist_mm"] / r["edist_pct_height"]
