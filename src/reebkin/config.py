@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 from .errors import ReebkinError
 from .params import dataclass_schema, field_schema, from_mapping, param
+from .synth.builds import BODIES
 
 __all__ = ["SECTIONS", "DATASET_NAME", "DatasetSource", "ExecutionParams", "section_class",
            "section_params", "run_config", "check_config", "check_dataset", "config_schema",
@@ -73,6 +74,12 @@ class DatasetSource:
                        "manifest's frame list of the first frame kept.", minimum=0)
     max_frames: int = param(0, "At most this many frames (0: all); for a studio, of its manifest's "
                             "frame list (gaps count as nothing).", minimum=0)
+    body: str = param("adult", "CG body the motion is applied to (kinds 'deepmimic' and 'bvh'): 'adult' "
+                      "(the project's body), 'child' (re-proportioned skeleton, 1.2 m, head 1/5.5 of "
+                      "the height, shorter limbs; the ground truth is the new skeleton's joints), "
+                      "'heavy' (thicker limbs and torso, a belly), 'dress' (a skirt joining the legs "
+                      "down to the knees), 'loose_top' (a shirt filling the armpits) or 'long_hair' "
+                      "(hair from the back of the head to the shoulder blades).", choices=BODIES)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -270,8 +277,9 @@ def config_schema():
         "sweeps": {"type": "array", "items": {"type": "string", "pattern": f"^{_SWEEP_NAME}$"},
                    "default": [],
                    "description": "Parameter sweeps to run: names of tables config/sweeps/<name>.tsv "
-                                  "whose columns are dotted keys (hull.voxel_mm) and rows the values; "
-                                  "each row is run on the first dataset of the run."},
+                                  "whose columns are dotted keys (hull.voxel_mm, or source.body for a key "
+                                  "of the dataset's source) and rows the values; each row is run on the "
+                                  "first dataset of the run."},
     }
     for name in SECTIONS:
         properties[name] = dataclass_schema(section_class(name))

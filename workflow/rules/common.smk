@@ -75,7 +75,9 @@ def get_cli_params(section):
 
 
 def get_source(dataset):
-    return config["datasets"][get_variant(dataset)[0]]
+    """A dataset's source; a sweep's 'source.<key>' columns (source.body) override its keys."""
+    base, overrides = get_variant(dataset)
+    return {**config["datasets"][base], **overrides.get("source", {})}
 
 
 def get_motion_file(wildcards):
@@ -94,7 +96,7 @@ def get_dataset_dir(dataset):
         source = get_source(dataset)
         return source.get("path") or None
     base, overrides = get_variant(dataset)
-    return f"resources/datasets/{dataset if 'synth' in overrides else base}"
+    return f"resources/datasets/{dataset if 'synth' in overrides or 'source' in overrides else base}"
 
 
 @functools.cache
