@@ -79,10 +79,11 @@ rule integrate:
         frames=get_all_frames,
         graphs=get_frame_pattern("reeb", "reeb", "json"),
         meshes=get_frame_pattern("mesh", "mesh", "ply"),
+        hulls=get_frame_pattern("hull", "hull", "npz"),
         fps=lambda wildcards: get_dataset_info(wildcards.dataset)["fps"],
         cfg=get_cli_params("integrate"),
     shell:
-        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --meshes {params.meshes:q} --frames {params.frames} --fps {params.fps} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
+        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --meshes {params.meshes:q} --hulls {params.hulls:q} --frames {params.frames} --fps {params.fps} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
 
 
 rule segments:

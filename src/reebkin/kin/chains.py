@@ -120,6 +120,10 @@ class ChainStructure:
     valid : (F,) bool
         Frames whose own graph gave the branches (others interpolated in time).
     notes : tuple of str
+    own_ends : (F, 5, 3) float64 or None
+        Per frame the end node of each branch (head, left_arm, right_arm,
+        left_leg, right_leg) in the frame's own graph; NaN where the frame's
+        own graph does not show the branch.
     """
 
     names: tuple
@@ -129,6 +133,7 @@ class ChainStructure:
     lengths: np.ndarray
     valid: np.ndarray
     notes: tuple = ()
+    own_ends: np.ndarray = None
 
 
 def _neighbours(n, edges):
@@ -991,6 +996,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     head_arcs = []
     shows_arms = np.zeros(n_frames, dtype=bool)   # own trunk, head and both arms
     lost_arm, head_paths = [None] * n_frames, []
+    own_ends = np.full((n_frames, 5, 3), np.nan)
     for f, graph in enumerate(graphs):
         nodes, edges = graph[0], graph[1]
         # A five-ended tree labels itself by the count; any other graph only where its ends
@@ -1015,6 +1021,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
             if poly is not None:
                 polylines[f][b] = poly
                 have[b][f] = True
+                if b != "trunk" and poly is own.get(b):
+                    own_ends[f, _FIVE.index(b)] = poly[-1]
         valid[f] = len(own) == 6 and all(b in polylines[f] and b in own for b in _FIVE)
         if wrist == "area":
             if len(graph) < 3:
@@ -1247,7 +1255,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     for note in notes:
         log.info("chains: %s", note)
     return ChainStructure(names=tuple(names), branches=tuple(branches), parents=parents,
-                          positions=positions, lengths=lengths, valid=valid, notes=tuple(notes))
+                          positions=positions, lengths=lengths, valid=valid, notes=tuple(notes),
+                          own_ends=own_ends)
 
 
 def _chirality_votes(graphs, end_targets):

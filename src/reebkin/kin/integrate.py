@@ -42,6 +42,7 @@ TRAVEL_AGREEMENT_DEG = 30.0
 #: Branches whose first joints define the pelvis and the thorax of the 'human' trunk.
 _PELVIS = ("left_leg", "right_leg")
 _THORAX = ("left_arm", "right_arm")
+_POSE_FITS = ("none", "volume")
 _ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 
 
@@ -129,6 +130,14 @@ class IntegrateParams:
                                     "reebkin.kin.refine.RefineWeights.ends): 1 weighs it as one "
                                     "branch point, more pulls the limb's end joint to it.",
                                     minimum=0.0)
+    chain_pose_fit: str = param("none", "Method 'chains': 'none' keeps each frame's joints as "
+                                "read off its Reeb graph; 'volume' then fits them, frame by "
+                                "frame, into the frame's own visual hull (bones inside it by a "
+                                "share of their learnt thickness, every hull voxel explained by "
+                                "a bone, end joints at the own graph's end nodes, continuity in "
+                                "time; reebkin.kin.shapefit), so that a limb the graph lost is "
+                                "still placed in the body; needs the hulls (reebkin integrate "
+                                "--hulls).", choices=_POSE_FITS)
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)
@@ -429,7 +438,8 @@ def _assemble(per_interval, fits, source, frames, notes, what):
     return out
 
 
-def integrate_structures(structures, fits, frames, *, params=None, graphs=None, surfaces=None):
+def integrate_structures(structures, fits, frames, *, params=None, graphs=None, surfaces=None,
+                         volumes=None):
     """One kinematic structure over all frames from the piecewise ones.
 
     Parameters
@@ -447,6 +457,9 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
     surfaces : sequence of (n_f, 3) float64, optional
         Each frame's surface mesh vertices, for method 'chains' with
         ``chain_missing_arm='surface'``.
+    volumes : sequence of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size), optional
+        Each frame's visual hull, for method 'chains' with
+        ``chain_pose_fit='volume'`` (a lazy sequence is fine).
 
     Returns
     -------
@@ -485,7 +498,7 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
                                "on this fit")
     frames = np.asarray(frames, dtype=np.int64).ravel()
     if params.method == "chains":
-        return _chains(structures, fits, frames, params, graphs, surfaces)
+        return _chains(structures, fits, frames, params, graphs, surfaces, volumes)
     notes = []
     chosen = choose_branches(structures)
     if "trunk" not in chosen:
@@ -672,10 +685,16 @@ def _travel_facing(structures, perms, frames):
     return facing[np.argmin(np.abs(np.asarray(frames)[:, None] - centre[None]), axis=1)]
 
 
-def _chains(structures, fits, frames, params, graphs, surfaces):
+def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
     """Method 'chains': the compact constant-length structure of :mod:`reebkin.kin.chains`."""
     from .chains import chain_structure
 
+    if params.chain_pose_fit not in _POSE_FITS:
+        raise ValueError(f"chain_pose_fit must be one of {_POSE_FITS}, not "
+                         f"{params.chain_pose_fit!r}")
+    if params.chain_pose_fit == "volume" and (volumes is None or len(volumes) != len(frames)):
+        raise ReebkinError("integrate.chain_pose_fit 'volume' needs each frame's visual hull: "
+                           "pass --hulls with the hull stage's pattern")
     if graphs is None or len(graphs) != len(frames):
         raise ReebkinError("integrate.method 'chains' needs each frame's Reeb graph: pass --graphs "
                            "with the reeb stage's pattern")
@@ -721,14 +740,53 @@ def _chains(structures, fits, frames, params, graphs, surfaces):
                          spine_joints=params.chain_spine_joints, head=params.chain_head,
                          end_weight=params.chain_end_weight,
                          surfaces=surfaces)
-    source = np.full(len(cs.names), -1, dtype=np.int64)
+    positions = cs.positions
     notes = cs.notes
+    if params.chain_pose_fit == "volume":
+        positions = _volume_fit(cs, volumes, params.chain_smooth)
+        notes = notes + ("joints fitted into each frame's visual hull (chain_pose_fit 'volume')",)
+    source = np.full(len(cs.names), -1, dtype=np.int64)
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
         notes = (f"end labels of the intervals made consistent by proximity: "
                  f"{[p.tolist() for p in perms]}",) + notes
     return KinematicStructure(names=cs.names, parents=cs.parents, branches=cs.branches,
-                              source=source, frames=frames.copy(), positions=cs.positions,
+                              source=source, frames=frames.copy(), positions=positions,
                               chosen={}, notes=notes)
+
+
+def _volume_fit(cs, volumes, smooth_window):
+    """The chains joints fitted into each frame's hull (:func:`reebkin.kin.shapefit.fit_volumes`).
+
+    The end joint of each of the five branches is drawn to the end node of
+    the frame's own graph where it shows the branch; the pelvis (first spine
+    joint, hips) and the thorax (last spine joint, neck, shoulders) keep
+    their shapes, as in the chains refinement.
+    """
+    from .chains import smooth_tracks
+    from .refine import impose_lengths
+    from .shapefit import fit_volumes
+
+    index = {n: j for j, n in enumerate(cs.names)}
+    n_frames, n_joints = cs.positions.shape[:2]
+    targets = np.full((n_frames, n_joints, 3), np.nan)
+    shown = {}
+    for i, b in enumerate(_FIVE):
+        end = index.get("head_end" if b == "head" else f"{b}_end")
+        if end is not None and cs.own_ends is not None:
+            targets[:, end] = cs.own_ends[:, i]
+            shown[b] = np.all(np.isfinite(cs.own_ends[:, i]), axis=1)
+    observed = np.stack([shown.get(b, cs.valid) for b in cs.branches], axis=1)
+    trunk = [n for n, b in zip(cs.names, cs.branches) if b == "trunk"]
+    spine = trunk[1:-1] or trunk[:1]
+    groups = [[index[n] for n in g if n in index]
+              for g in (("pelvis", spine[0], "left_hip", "right_hip"),
+                        (spine[-1], "neck", "left_shoulder", "right_shoulder"))]
+    fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, end_targets=targets,
+                            observed=observed, rigid_groups=groups)
+    if smooth_window:
+        fitted = impose_lengths(smooth_tracks(fitted, window=smooth_window), cs.parents,
+                                cs.lengths)
+    return fitted
 
 
 def snap_to_graph(points, nodes, edges):

@@ -29,6 +29,9 @@ def add_arguments(parser):
     parser.add_argument("--meshes", default=None,
                         help="surface mesh PLY path pattern with {frame}; read only with "
                              "integrate.chain_missing_arm 'surface'")
+    parser.add_argument("--hulls", default=None,
+                        help="visual hull npz path pattern with {frame}; read only with "
+                             "integrate.chain_pose_fit 'volume'")
     parser.add_argument("--frames", type=parse_frames, required=True, help="all frames, e.g. 0-79")
     parser.add_argument("--fps", type=float, required=True,
                         help="frame rate of the dataset, written to the BVH")
@@ -72,6 +75,25 @@ def _surfaces(pattern, frames):
     return [read_ply(pattern.format(frame=f"{f:06d}"))[0] for f in frames]
 
 
+class _Hulls:
+    """Each frame's hull (occupancy, origin, voxel size), read when asked for."""
+
+    def __init__(self, pattern, frames):
+        if not pattern:
+            raise ReebkinError("integrate.chain_pose_fit 'volume' needs --hulls (the hull "
+                               "stage's {frame} pattern)")
+        self.paths = [pattern.format(frame=f"{f:06d}") for f in frames]
+
+    def __len__(self):
+        return len(self.paths)
+
+    def __getitem__(self, i):
+        from ..hull.carve import load_hull
+
+        hull = load_hull(self.paths[i])
+        return hull.occupancy, hull.origin, hull.voxel_size
+
+
 def run(args):
     """Integrate, then write the structure, the joint table and the BVH."""
     start = time.perf_counter()
@@ -90,8 +112,10 @@ def run(args):
         graphs = _own_graphs(args.graphs, args.fits[0], frames) if params.snap else None
     surfaces = (_surfaces(args.meshes, frames)
                 if params.method == "chains" and params.chain_missing_arm == "surface" else None)
+    volumes = (_Hulls(args.hulls, frames)
+               if params.method == "chains" and params.chain_pose_fit == "volume" else None)
     structure = integrate_structures(structures, fits, frames, params=params, graphs=graphs,
-                                     surfaces=surfaces)
+                                     surfaces=surfaces, volumes=volumes)
     fk_dev, trip = export_bvh(args.bvh, structure, fps=args.fps, order=params.bvh_order,
                               unit_scale=params.bvh_unit_scale)
     write_joints_table(args.joints, structure)

@@ -1,0 +1,469 @@
+"""A per-frame fit of a constant-length structure to the frame's own volume.
+
+The chains structure (:mod:`reebkin.kin.chains`) gives the topology and the
+link lengths (the paper's Steps 4-7) and per frame joints read off the
+frame's Reeb graph. Where the graph loses a branch (an arm touching the
+torso, legs merged by loose clothes) those joints are interpolated in time
+and need not lie inside the body. Here every frame's joints are moved, in the
+structure's articulated coordinates (a root translation and a rotation per
+link or rigid group: lengths and the pelvis and thorax shapes exact), so that
+
+* every bone lies inside the frame's visual hull, at least a share of its
+  own thickness deep (the hull's signed distance field);
+* every part of the hull is explained by some bone: a voxel farther from
+  every bone than that bone's thickness pulls the nearest one towards it
+  (the data-to-model term of voxel body trackers);
+* a branch's end joint reaches the branch's end node where the frame's own
+  Reeb graph shows the branch;
+* the joints stay near the previous frame's fit and, weakly, near the chains
+  solution.
+
+The thickness of each link is learnt from the data: the median depth of its
+bone inside the hulls over the frames whose own graph shows its branch.
+"""
+
+import dataclasses
+import logging
+
+import numpy as np
+from scipy.ndimage import distance_transform_edt, map_coordinates
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from ..errors import ReebkinError
+from .refine import _motion, _start_offsets, _tree, impose_lengths
+
+__all__ = ["ShapeFitWeights", "VolumeField", "link_radii", "fit_frame", "fit_volumes"]
+
+log = logging.getLogger(__name__)
+
+# Below this length (m) a vector has no direction.
+_TINY = 1e-9
+#: Empty voxels kept around the hull's occupied box, so the field's outside part and its
+#: gradient are defined wherever a bone may stray during a fit.
+FIELD_MARGIN_VOXELS = 4
+#: Samples per bone at which the inside term is evaluated (evenly, the child joint included).
+BONE_SAMPLES = 5
+#: Hull voxels each frame's coverage term samples (a fixed stride over the occupied ones).
+COVERAGE_SAMPLES = 400
+#: Share of a link's learnt thickness its bone must lie inside the hull.
+DEPTH_SHARE = 0.5
+#: Fewest frames showing a branch from which its links' thickness is learnt; with fewer,
+#: every frame counts.
+MIN_RADIUS_FRAMES = 3
+#: Soft-L1 scale (m) of the robust loss: a residual beyond a few centimetres (a ghost
+#: volume of the hull, an end node on the wrong tip) weighs by its size, not its square.
+LOSS_SCALE_M = 0.03
+#: Function evaluations per frame (each with its Jacobian); the fit starts near its answer.
+MAX_EVALUATIONS = 30
+
+
+@dataclasses.dataclass(frozen=True)
+class ShapeFitWeights:
+    """Square roots of the weights of the terms of :func:`fit_frame` (per metre, per term mean).
+
+    Attributes
+    ----------
+    inside : float
+        Bone samples less than their share of the link's thickness inside the hull.
+    coverage : float
+        Hull voxels farther from every bone than its thickness.
+    ends : float
+        A branch's end joint against the end node of the frame's own graph.
+    time : float
+        Joints against the previous frame's fit.
+    prior : float
+        Joints against the chains solution of the frame.
+    """
+
+    inside: float = 1.0
+    coverage: float = 0.5
+    ends: float = 1.0
+    time: float = 0.3
+    prior: float = 0.1
+
+
+class VolumeField:
+    """Signed distance (m, positive outside) of one frame's hull and its gradient.
+
+    Parameters
+    ----------
+    occupancy : (nx, ny, nz) bool
+        Hull occupancy, indexed [x, y, z].
+    origin : (3,) float64
+        Centre of voxel (0, 0, 0), metres.
+    voxel_size : float
+        Metres.
+
+    Notes
+    -----
+    The occupancy is cropped to its occupied box plus
+    :data:`FIELD_MARGIN_VOXELS`; the Euclidean distance transforms of the
+    occupied and of the empty voxels (:func:`scipy.ndimage.distance_transform_edt`)
+    give the signed distance, with the surface half a voxel from the
+    centres. It and its central-difference gradient are interpolated
+    trilinearly; beyond the cropped box the distance to the box is added.
+
+    Examples
+    --------
+    >>> occ = np.zeros((9, 9, 9), bool); occ[2:7, 2:7, 2:7] = True
+    >>> field = VolumeField(occ, np.zeros(3), 1.0)
+    >>> d, g = field(np.array([[4.0, 4, 4], [4.0, 4, 9.5]]))
+    >>> d.round(2).tolist(), g[1].round(2).tolist()
+    ([-2.5, 3.0], [0.0, 0.0, 1.0])
+    """
+
+    def __init__(self, occupancy, origin, voxel_size):
+        occ = np.asarray(occupancy, dtype=bool)
+        if occ.ndim != 3 or not occ.any():
+            raise ReebkinError(f"hull of shape {occ.shape} has no occupied voxel; check the "
+                               "hull stage's output for this frame")
+        vs = float(voxel_size)
+        idx = np.argwhere(occ)
+        lo = idx.min(axis=0) - FIELD_MARGIN_VOXELS
+        hi = idx.max(axis=0) + FIELD_MARGIN_VOXELS + 1
+        crop = np.zeros(hi - lo, dtype=bool)
+        src_lo, src_hi = np.maximum(lo, 0), np.minimum(hi, occ.shape)
+        crop[tuple(slice(a - b, c - b) for a, b, c in zip(src_lo, lo, src_hi))] = \
+            occ[tuple(slice(a, c) for a, c in zip(src_lo, src_hi))]
+        inside = distance_transform_edt(crop)
+        outside = distance_transform_edt(~crop)
+        self.sdf = vs * np.where(crop, 0.5 - inside, outside - 0.5)
+        self.grad = np.stack(np.gradient(self.sdf, vs), axis=0)
+        self.origin = np.asarray(origin, dtype=np.float64).reshape(3) + vs * lo
+        self.voxel_size = vs
+        self.occupied = self.origin + vs * np.argwhere(crop)
+
+    def __call__(self, points):
+        """Signed distance (n,) and gradient (n, 3) at `points` (n, 3)."""
+        g = (np.asarray(points, dtype=np.float64) - self.origin) / self.voxel_size
+        top = np.array(self.sdf.shape, dtype=np.float64) - 1.0
+        inner = np.clip(g, 0.0, top)
+        beyond = (g - inner) * self.voxel_size
+        coords = inner.T
+        d = map_coordinates(self.sdf, coords, order=1, mode="nearest")
+        grad = np.stack([map_coordinates(self.grad[k], coords, order=1, mode="nearest")
+                         for k in range(3)], axis=1)
+        far = np.linalg.norm(beyond, axis=1)
+        out = far > 0.0
+        if np.any(out):
+            d = d + far
+            grad[out] = beyond[out] / far[out, None]
+        return d, grad
+
+    def samples(self, count):
+        """About `count` occupied voxel centres (k, 3), a fixed stride over them."""
+        step = max(1, int(np.ceil(len(self.occupied) / max(count, 1))))
+        return self.occupied[::step]
+
+
+def _bone_points(x, parents, links, t):
+    """(L, S, 3) samples along each link at shares `t` from its parent."""
+    a, b = x[parents[links]], x[links]
+    return a[:, None] + t[None, :, None] * (b - a)[:, None]
+
+
+def link_radii(positions, parents, fields, *, observed=None):
+    """Thickness (m) of each link: the median depth of its bone inside the hulls.
+
+    Parameters
+    ----------
+    positions : (F, J, 3) float64
+    parents : (J,) int64
+    fields : sequence of VolumeField, length F
+    observed : (F, J) bool, optional
+        Frames whose own data show each joint's branch; the depth is taken
+        over those when a link has :data:`MIN_RADIUS_FRAMES` of them.
+
+    Returns
+    -------
+    (J,) float64
+        0 for the root.
+
+    Examples
+    --------
+    >>> occ = np.zeros((20, 9, 9), bool); occ[2:18, 2:7, 2:7] = True
+    >>> f = VolumeField(occ, np.zeros(3), 0.01)
+    >>> x = np.array([[[0.04, 0.04, 0.04], [0.14, 0.04, 0.04]]])
+    >>> link_radii(x, np.array([-1, 0]), [f]).round(3).tolist()
+    [0.0, 0.025]
+    """
+    positions = np.asarray(positions, dtype=np.float64)
+    parents = np.asarray(parents, dtype=np.int64)
+    links = np.flatnonzero(parents >= 0)
+    t = (np.arange(BONE_SAMPLES) + 0.5) / BONE_SAMPLES
+    depth = np.zeros((len(positions), len(links)))
+    for f, field in enumerate(fields):
+        pts = _bone_points(positions[f], parents, links, t)
+        d, _ = field(pts.reshape(-1, 3))
+        depth[f] = np.median(np.maximum(-d.reshape(len(links), -1), 0.0), axis=1)
+    out = np.zeros(len(parents))
+    for k, j in enumerate(links):
+        use = np.ones(len(positions), dtype=bool)
+        if observed is not None and np.count_nonzero(observed[:, j]) >= MIN_RADIUS_FRAMES:
+            use = np.asarray(observed[:, j], dtype=bool)
+        out[j] = float(np.median(depth[use, k]))
+    return out
+
+
+def _right_jacobian(w):
+    """(G, 3, 3) right Jacobians of SO(3) at rotation vectors `w` (G, 3)."""
+    theta = np.linalg.norm(w, axis=1)
+    k = np.zeros((len(w), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+    small = theta < 1e-6
+    th = np.where(small, 1.0, theta)
+    a = np.where(small, 0.5, (1.0 - np.cos(th)) / th ** 2)
+    b = np.where(small, 1.0 / 6.0, (th - np.sin(th)) / th ** 3)
+    return np.eye(3) - a[:, None, None] * k + b[:, None, None] * (k @ k)
+
+
+class _Articulation:
+    """Joints of a tree as a function of a root shift and one rotation vector per group.
+
+    Group g's rotation is ``G_g = G_up(g) exp([w_g])``; a joint is its parent
+    plus its starting offset turned by its group's rotation.
+    """
+
+    def __init__(self, start, parents, lengths, rigid_pairs):
+        self.tree, shape_pairs, _ = _tree(parents, list(rigid_pairs))
+        self.offsets = _start_offsets(start, lengths, self.tree, shape_pairs)
+        self.n_roots = len(self.tree.roots)
+        self.n_groups = len(self.tree.pivots)
+        self.size = 3 * (self.n_roots + self.n_groups)
+
+    def joints(self, params):
+        """(J, 3) joints and (G, 3, 3) group rotations at `params`."""
+        tree = self.tree
+        w = params[3 * self.n_roots:].reshape(-1, 3)
+        local = Rotation.from_rotvec(w).as_matrix() if len(w) else np.zeros((0, 3, 3))
+        glob = local.copy()
+        for g, u in enumerate(tree.up):
+            if u >= 0:
+                glob[g] = glob[u] @ local[g]
+        world = self.offsets.copy()
+        links = np.flatnonzero(tree.group_of >= 0)
+        world[links] = np.einsum("jab,jb->ja", glob[tree.group_of[links]], self.offsets[links])
+        world[tree.roots] = self.offsets[tree.roots] + params[:3 * self.n_roots].reshape(-1, 3)
+        return tree.ancestry @ world, glob
+
+    def jacobian(self, params, x, glob):
+        """(3J, P) d joints / d params at `params` (joints `x`, group rotations `glob`)."""
+        motion = _motion(x, self.tree).copy()
+        w = params[3 * self.n_roots:].reshape(-1, 3)
+        if len(w):
+            # A change dw of w_g turns g's subtree by the world rotation G_g Jr(w_g) dw.
+            conv = glob @ _right_jacobian(w)
+            cols = motion[:, 3 * self.n_roots:].reshape(len(x) * 3, self.n_groups, 3)
+            motion[:, 3 * self.n_roots:] = np.einsum("rga,gab->rgb", cols, conv).reshape(
+                len(x) * 3, -1)
+        return motion
+
+
+def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previous=None,
+              rigid_pairs=(), weights=None, coverage=None):
+    """One frame's joints moved into its volume (lengths and rigid groups kept).
+
+    Parameters
+    ----------
+    joints : (J, 3) float64
+        Starting joints (the chains solution), metres; also the prior.
+    parents : (J,) int64
+        ``parents[j] < j``; -1 for the root.
+    lengths : (J,) float64
+        Link length to each joint's parent (the root's unused).
+    field : VolumeField
+        The frame's hull.
+    radii : (J,) float64
+        Thickness of each link (:func:`link_radii`).
+    end_targets : (J, 3) float64, optional
+        Per joint the point it should reach (NaN: none), e.g. the frame's
+        own Reeb graph's end nodes for the branches' end joints.
+    previous : (J, 3) float64, optional
+        The previous frame's fit.
+    rigid_pairs : sequence of (int, int, float)
+        Sibling joint pairs whose distance is kept exactly (the pelvis's and
+        the thorax's shapes; see :func:`reebkin.kin.refine.refine_frame`).
+    weights : ShapeFitWeights, optional
+    coverage : (k, 3) float64, optional
+        Hull points the bones must explain; default ``field.samples(COVERAGE_SAMPLES)``.
+
+    Returns
+    -------
+    (J, 3) float64
+        The fitted joints; the input is not modified.
+
+    Notes
+    -----
+    The unknowns are the root's translation and a rotation vector per group
+    (:class:`_Articulation`): a link's length is its offset's, exact. The
+    residuals, each term divided by the square root of its count (so a
+    weight is per term mean), are
+
+    * inside: per bone sample ``max(sdf(p) + DEPTH_SHARE * radius, 0)``;
+    * coverage: per hull point ``max(min_j (|q - bone_j| - radius_j), 0)``;
+    * ends: ``x_j - target_j`` where a target is given;
+    * time and prior: ``x - previous``, ``x - joints``;
+
+    minimised by :func:`scipy.optimize.least_squares` (trust-region
+    reflective, soft-L1 loss of scale :data:`LOSS_SCALE_M`) with the
+    analytic Jacobian (the field's gradient and the articulation's motion).
+
+    References
+    ----------
+    I. Mikić, M. Trivedi, E. Hunter, P. Cosman, "Human body model acquisition
+    and tracking using voxel data", IJCV 53(3), 2003. K. M. Cheung, S. Baker,
+    T. Kanade, "Shape-from-silhouette of articulated objects and its use for
+    human body kinematics estimation and motion capture", CVPR 2003.
+
+    Examples
+    --------
+    >>> occ = np.zeros((30, 10, 10), bool); occ[3:27, 3:7, 3:7] = True
+    >>> field = VolumeField(occ, np.zeros(3), 0.01)
+    >>> start = np.array([[0.04, 0.045, 0.045], [0.14, 0.12, 0.045]])
+    >>> out = fit_frame(start, np.array([-1, 0]), np.array([0.0, 0.125]), field,
+    ...                 np.array([0.0, 0.02]))
+    >>> bool(np.all(field(out)[0] < 0)), round(float(np.linalg.norm(out[1] - out[0])), 6)
+    (True, 0.125)
+    """
+    w = weights or ShapeFitWeights()
+    start = np.array(joints, dtype=np.float64)
+    parents = np.asarray(parents, dtype=np.int64)
+    lengths = np.asarray(lengths, dtype=np.float64)
+    radii = np.asarray(radii, dtype=np.float64)
+    art = _Articulation(start, parents, lengths, rigid_pairs)
+    links = np.flatnonzero(parents >= 0)
+    t = (np.arange(1, BONE_SAMPLES + 1)) / BONE_SAMPLES
+    depth = DEPTH_SHARE * np.repeat(radii[links], len(t))
+    ta = np.tile(1.0 - t, len(links))
+    sample_a = np.repeat(parents[links], len(t))
+    sample_b = np.repeat(links, len(t))
+    q = field.samples(COVERAGE_SAMPLES) if coverage is None else np.asarray(coverage, float)
+    ends = np.zeros(0, dtype=np.int64)
+    end_xyz = np.zeros((0, 3))
+    if end_targets is not None:
+        end_targets = np.asarray(end_targets, dtype=np.float64)
+        ends = np.flatnonzero(np.all(np.isfinite(end_targets), axis=1))
+        end_xyz = end_targets[ends]
+    n_j = len(start)
+    scale = {"inside": w.inside / np.sqrt(max(len(depth), 1)),
+             "coverage": w.coverage / np.sqrt(max(len(q), 1)),
+             "ends": w.ends / np.sqrt(max(len(ends), 1)),
+             "time": w.time / np.sqrt(n_j), "prior": w.prior / np.sqrt(n_j)}
+    cache = {}
+
+    def evaluate(params):
+        key = params.tobytes()
+        if key in cache:
+            return cache[key]
+        x, glob = art.joints(params)
+        per_joint = art.jacobian(params, x, glob).reshape(n_j, 3, -1)
+        res, jac = [], []
+        # Inside: bone samples pulled a share of their thickness into the hull.
+        a, b = x[sample_a], x[sample_b]
+        pts = ta[:, None] * a + (1.0 - ta)[:, None] * b
+        d, grad = field(pts)
+        r = d + depth
+        on = r > 0.0
+        dp = ta[:, None, None] * per_joint[sample_a] + (1.0 - ta)[:, None, None] * per_joint[sample_b]
+        res.append(scale["inside"] * np.where(on, r, 0.0))
+        jac.append(scale["inside"] * on[:, None] * np.einsum("sc,scn->sn", grad, dp))
+        # Coverage: hull points farther from every bone than its thickness.
+        if len(q):
+            pa, pb = x[parents[links]], x[links]
+            seg = pb - pa
+            rel = q[:, None] - pa[None]
+            s = np.clip(np.einsum("qlc,lc->ql", rel, seg)
+                        / np.maximum(np.sum(seg * seg, axis=1), _TINY ** 2), 0.0, 1.0)
+            gap = rel - s[..., None] * seg[None]
+            dist = np.linalg.norm(gap, axis=2)
+            k = np.argmin(dist - radii[links][None], axis=1)
+            rows = np.arange(len(q))
+            rc = dist[rows, k] - radii[links][k]
+            on = rc > 0.0
+            u = gap[rows, k] / np.maximum(dist[rows, k], _TINY)[:, None]
+            sk = s[rows, k]
+            dq = -((1.0 - sk)[:, None, None] * per_joint[parents[links][k]]
+                   + sk[:, None, None] * per_joint[links[k]])
+            res.append(scale["coverage"] * np.where(on, rc, 0.0))
+            jac.append(scale["coverage"] * on[:, None] * np.einsum("qc,qcn->qn", u, dq))
+        if len(ends):
+            res.append(scale["ends"] * (x[ends] - end_xyz).ravel())
+            jac.append(scale["ends"] * per_joint[ends].reshape(-1, art.size))
+        if previous is not None:
+            res.append(scale["time"] * (x - previous).ravel())
+            jac.append(scale["time"] * per_joint.reshape(-1, art.size))
+        res.append(scale["prior"] * (x - start).ravel())
+        jac.append(scale["prior"] * per_joint.reshape(-1, art.size))
+        cache.clear()
+        cache[key] = (np.concatenate(res), np.vstack(jac), x)
+        return cache[key]
+
+    fit = least_squares(lambda p: evaluate(p)[0], np.zeros(art.size), jac=lambda p: evaluate(p)[1],
+                        method="trf", loss="soft_l1", f_scale=LOSS_SCALE_M,
+                        max_nfev=MAX_EVALUATIONS, x_scale="jac")
+    return evaluate(fit.x)[2].copy()
+
+
+def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, observed=None,
+                rigid_groups=(), weights=None, radii=None):
+    """Every frame's joints fitted into its hull, frame after frame.
+
+    Parameters
+    ----------
+    positions : (F, J, 3) float64
+        Joints of each frame (the chains solution): the start and the prior.
+    parents : (J,) int64
+    lengths : (J,) float64
+    volumes : sequence of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size), length F
+        Each frame's hull (loaded one at a time: a lazy sequence is fine).
+    end_targets : (F, J, 3) float64, optional
+        Points joints should reach per frame (NaN: none).
+    observed : (F, J) bool, optional
+        Frames whose own data show each joint's branch (for :func:`link_radii`).
+    rigid_groups : sequence of sequence of int
+        Joints whose mutual distances are kept (siblings of one parent; the
+        median distances over the frames are used).
+    weights : ShapeFitWeights, optional
+    radii : (J,) float64, optional
+        Link thicknesses; default learnt with :func:`link_radii`.
+
+    Returns
+    -------
+    fitted : (F, J, 3) float64
+    radii : (J,) float64
+
+    Examples
+    --------
+    >>> occ = np.zeros((30, 10, 10), bool); occ[3:27, 3:7, 3:7] = True
+    >>> start = np.array([[[0.04, 0.045, 0.045], [0.14, 0.12, 0.045]]] * 2)
+    >>> out, r = fit_volumes(start, np.array([-1, 0]), np.array([0.0, 0.125]),
+    ...                      [(occ, np.zeros(3), 0.01)] * 2, radii=np.array([0.0, 0.02]))
+    >>> out.shape, bool(np.allclose(np.linalg.norm(out[:, 1] - out[:, 0], axis=1), 0.125))
+    ((2, 2, 3), True)
+    """
+    positions = np.asarray(positions, dtype=np.float64)
+    parents = np.asarray(parents, dtype=np.int64)
+    if positions.ndim != 3 or positions.shape[2] != 3 or positions.shape[1] != len(parents):
+        raise ValueError(f"positions must be (F, {len(parents)}, 3), not {positions.shape}")
+    if len(volumes) != len(positions):
+        raise ValueError(f"{len(volumes)} volume(s) for {len(positions)} frame(s)")
+    fields = [VolumeField(*v) for v in volumes]
+    if radii is None:
+        radii = link_radii(positions, parents, fields, observed=observed)
+    pairs = []
+    for group in rigid_groups:
+        group = list(group)
+        for i, a in enumerate(group):
+            for b in group[i + 1:]:
+                d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
+                pairs.append((a, b, float(np.median(d))))
+    out = np.empty_like(positions)
+    previous = None
+    for f, field in enumerate(fields):
+        targets = None if end_targets is None else end_targets[f]
+        out[f] = fit_frame(positions[f], parents, lengths, field, radii, end_targets=targets,
+                           previous=previous, rigid_pairs=pairs, weights=weights)
+        previous = out[f]
+    return impose_lengths(out, parents, lengths), radii
