@@ -80,7 +80,7 @@ class ShapeFitWeights:
     coverage: float = 0.5
     ends: float = 1.0
     time: float = 0.3
-    prior: float = 0.1
+    prior: float = 0.03
 
 
 class VolumeField:

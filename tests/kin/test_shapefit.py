@@ -1,0 +1,151 @@
+"""Tests of reebkin.kin.shapefit: the structure fitted into each frame's volume."""
+
+import numpy as np
+import pytest
+
+from reebkin.errors import ReebkinError
+from reebkin.kin.shapefit import (ShapeFitWeights, VolumeField, _Articulation, fit_frame,
+                                  fit_volumes, link_radii)
+
+VOXEL = 0.01
+
+
+def _capsule(a, b, radius, shape=(70, 30, 30)):
+    """Occupancy of a capsule from `a` to `b` (metres, grid origin 0), and the grid's origin."""
+    grid = np.stack(np.meshgrid(*[np.arange(n) * VOXEL for n in shape], indexing="ij"), axis=-1)
+    d = b - a
+    t = np.clip(((grid - a) @ d) / (d @ d), 0.0, 1.0)
+    gap = grid - (a + t[..., None] * d)
+    return np.linalg.norm(gap, axis=-1) <= radius, np.zeros(3)
+
+
+A, B = np.array([0.1, 0.15, 0.15]), np.array([0.6, 0.15, 0.15])
+PARENTS = np.array([-1, 0, 1])
+LENGTHS = np.array([0.0, 0.25, 0.25])
+
+
+def _field():
+    occ, origin = _capsule(A, B, 0.05)
+    return VolumeField(occ, origin, VOXEL)
+
+
+def test_volume_field_signed_distance_of_a_capsule():
+    field = _field()
+    d, g = field(np.array([[0.35, 0.15, 0.15], [0.35, 0.15, 0.2], [0.35, 0.15, 0.35]]))
+    # Centre: about one radius deep; 5 cm above the axis: on the surface; 20 cm: 15 cm out.
+    np.testing.assert_allclose(d, [-0.05, 0.0, 0.15], atol=0.011)
+    np.testing.assert_allclose(g[2], [0, 0, 1], atol=0.05)
+
+
+def test_volume_field_outside_the_grid_adds_the_distance_to_it():
+    field = _field()
+    near, _ = field(np.array([[0.35, 0.15, 2.0]]))
+    assert near[0] > 1.7
+
+
+def test_two_link_arm_started_bent_and_outside_comes_inside_to_the_end():
+    field = _field()
+    start = np.array([[0.12, 0.15, 0.15], [0.3, 0.15, 0.33], [0.45, 0.15, 0.45]])
+    radii = np.array([0.0, 0.04, 0.04])
+    out = fit_frame(start, PARENTS, LENGTHS, field, radii,
+                    end_targets=np.array([[np.nan] * 3, [np.nan] * 3, B + [-0.02, 0, 0]]),
+                    weights=ShapeFitWeights(prior=0.0))
+    t = np.linspace(0, 1, 11)[:, None]
+    before = np.vstack([start[0] + t * (start[1] - start[0]), start[1] + t * (start[2] - start[1])])
+    assert np.max(field(before)[0]) > 0.2
+    bones = np.vstack([out[0] + t * (out[1] - out[0]), out[1] + t * (out[2] - out[1])])
+    assert np.all(field(bones)[0] < 0.0)
+    assert np.linalg.norm(out[2] - (B + [-0.02, 0, 0])) < 0.03
+    np.testing.assert_allclose(np.linalg.norm(np.diff(out, axis=0), axis=1), LENGTHS[1:],
+                               rtol=0, atol=1e-12)
+
+
+def test_limb_without_targets_is_still_placed_inside_the_volume():
+    # An L-shaped body: a trunk along x and an arm up z; the arm's joints start outside.
+    occ_t, _ = _capsule(A, B, 0.05, shape=(70, 30, 60))
+    occ_a, _ = _capsule(np.array([0.35, 0.15, 0.15]), np.array([0.35, 0.15, 0.5]), 0.04,
+                        shape=(70, 30, 60))
+    field = VolumeField(occ_t | occ_a, np.zeros(3), VOXEL)
+    parents = np.array([-1, 0, 1, 1, 3, 4])
+    lengths = np.array([0.0, 0.25, 0.25, 0.0, 0.17, 0.17])
+    # Joints: trunk 0-1-2 (along x), arm root 3 at the trunk's middle, elbow 4, hand 5.
+    start = np.array([[0.1, 0.15, 0.15], [0.35, 0.15, 0.15], [0.6, 0.15, 0.15],
+                      [0.35, 0.15, 0.15], [0.45, 0.15, 0.29], [0.55, 0.15, 0.43]])
+    radii = np.array([0.0, 0.04, 0.04, 0.0, 0.03, 0.03])
+    out = fit_frame(start, parents, lengths, field, radii)
+    t = np.linspace(0, 1, 11)[:, None]
+    arm = np.vstack([out[3] + t * (out[4] - out[3]), out[4] + t * (out[5] - out[4])])
+    assert np.all(field(arm)[0] < 0.0)
+    np.testing.assert_allclose(out[5], [0.35, 0.15, 0.49], atol=0.03)
+
+
+def test_link_lengths_and_rigid_pairs_exact():
+    field = _field()
+    parents = np.array([-1, 0, 0, 1])
+    start = np.array([[0.3, 0.15, 0.15], [0.4, 0.15, 0.2], [0.3, 0.25, 0.15], [0.55, 0.15, 0.3]])
+    lengths = np.array([0.0, 0.12, 0.1, 0.2])
+    pair = float(np.linalg.norm(start[1] - start[2]))
+    out = fit_frame(start, parents, lengths, field, np.full(4, 0.03), rigid_pairs=[(1, 2, pair)])
+    for j in (1, 2, 3):
+        assert abs(np.linalg.norm(out[j] - out[parents[j]]) - lengths[j]) < 1e-12
+    assert abs(np.linalg.norm(out[1] - out[2]) - pair) < 1e-9
+
+
+def test_fit_is_deterministic_and_leaves_its_input():
+    field = _field()
+    start = np.array([[0.12, 0.15, 0.15], [0.3, 0.15, 0.3], [0.45, 0.15, 0.4]])
+    keep = start.copy()
+    one = fit_frame(start, PARENTS, LENGTHS, field, np.array([0.0, 0.04, 0.04]))
+    two = fit_frame(start, PARENTS, LENGTHS, field, np.array([0.0, 0.04, 0.04]))
+    np.testing.assert_array_equal(one, two)
+    np.testing.assert_array_equal(start, keep)
+
+
+def test_articulation_jacobian_matches_finite_differences():
+    parents = np.array([-1, 0, 1, 1, 3])
+    start = np.array([[0, 0, 0], [0.2, 0.1, 0], [0.3, 0.3, 0.1], [0.1, 0.2, 0.3], [0.0, 0.4, 0.2]])
+    lengths = np.r_[0.0, np.linalg.norm(start[1:] - start[parents[1:]], axis=1)]
+    art = _Articulation(start, parents, lengths, [])
+    rng = np.random.default_rng(0)
+    params = 0.4 * rng.standard_normal(art.size)
+    x, glob = art.joints(params)
+    jac = art.jacobian(params, x, glob)
+    num = np.zeros_like(jac)
+    for k in range(art.size):
+        e = np.zeros(art.size)
+        e[k] = 1e-6
+        num[:, k] = (art.joints(params + e)[0] - art.joints(params - e)[0]).ravel() / 2e-6
+    np.testing.assert_allclose(jac, num, atol=1e-6)
+
+
+def test_link_radii_of_a_capsule():
+    field = _field()
+    x = np.array([[[0.15, 0.15, 0.15], [0.35, 0.15, 0.15], [0.55, 0.15, 0.15]]])
+    radii = link_radii(x, PARENTS, [field])
+    assert radii[0] == 0.0
+    np.testing.assert_allclose(radii[1:], 0.05, atol=0.011)
+
+
+def test_fit_volumes_single_frame_and_lengths():
+    occ, origin = _capsule(A, B, 0.05)
+    start = np.array([[[0.12, 0.15, 0.15], [0.3, 0.15, 0.3], [0.45, 0.15, 0.4]]])
+    out, radii = fit_volumes(start, PARENTS, LENGTHS, [(occ, origin, VOXEL)])
+    assert out.shape == (1, 3, 3) and radii.shape == (3,)
+    np.testing.assert_allclose(np.linalg.norm(np.diff(out[0], axis=0), axis=1), LENGTHS[1:],
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("occupancy", [np.zeros((5, 5, 5), bool), np.zeros((5, 5), bool)])
+def test_empty_or_flat_hull_is_a_one_line_error(occupancy):
+    with pytest.raises(ReebkinError, match="no occupied voxel") as err:
+        VolumeField(occupancy, np.zeros(3), VOXEL)
+    assert "\n" not in str(err.value)
+
+
+def test_fit_volumes_rejects_mismatched_inputs():
+    occ, origin = _capsule(A, B, 0.05)
+    start = np.zeros((2, 3, 3))
+    with pytest.raises(ValueError, match="volume"):
+        fit_volumes(start, PARENTS, LENGTHS, [(occ, origin, VOXEL)])
+    with pytest.raises(ValueError, match="positions"):
+        fit_volumes(np.zeros((1, 2, 3)), PARENTS, LENGTHS, [(occ, origin, VOXEL)])
