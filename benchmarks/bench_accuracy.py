@@ -103,6 +103,12 @@ VARIANTS = {
                              "chain_arm_split": True, "chain_missing_arm": "surface",
                              "chain_spine_joints": 3, "chain_head": "narrowing",
                              "chain_end_weight": 1.0}),
+    # The default run's joints then fitted into each frame's visual hull (reebkin.kin.shapefit).
+    "volume_fit": ({}, {}, {"method": "chains", "chain_smooth": 7, "chain_wrist": "area",
+                            "chain_refine": True, "chain_symmetric": True,
+                            "chain_arm_split": True, "chain_missing_arm": "surface",
+                            "chain_spine_joints": 3, "chain_head": "narrowing",
+                            "chain_end_weight": 1.0, "chain_pose_fit": "volume"}),
 }
 
 
@@ -114,6 +120,22 @@ def _from_files(res, ds):
     fits = [load_fit(p)[:3] for p in sorted((res / "fit" / ds).glob("*.fit.npz"))]
     structures = [load_structure(p) for p in sorted((res / "kin" / ds).glob("*.kin.json"))]
     return fits, structures
+
+
+class _Hulls:
+    """Each frame's hull (occupancy, origin, voxel size) from ``results/hull/{ds}``, read when asked."""
+
+    def __init__(self, hull_dir, frames):
+        self.paths = [hull_dir / f"{int(f):06d}.hull.npz" for f in frames]
+
+    def __len__(self):
+        return len(self.paths)
+
+    def __getitem__(self, i):
+        from reebkin.hull.carve import load_hull
+
+        hull = load_hull(self.paths[i])
+        return hull.occupancy, hull.origin, hull.voxel_size
 
 
 def _run(variant, graphs, intervals, levels, frames, gt, sim, mesh_dir, files=None):
@@ -138,9 +160,14 @@ def _run(variant, graphs, intervals, levels, frames, gt, sim, mesh_dir, files=No
     surfaces = None
     if ip.chain_missing_arm == "surface":
         surfaces = [read_ply(mesh_dir / f"{int(f):06d}.mesh.ply")[0] for f in frames]
-    ks = integrate_structures(structures, fits, frames, params=ip, graphs=own, surfaces=surfaces)
-    loose = integrate_structures(structures, fits, frames, graphs=own, surfaces=surfaces,
-                                 params=dataclasses.replace(ip, constant_lengths=False))
+    volumes = (_Hulls(mesh_dir.parent.parent / "hull" / mesh_dir.name, frames)
+               if ip.chain_pose_fit == "volume" else None)
+    ks = integrate_structures(structures, fits, frames, params=ip, graphs=own, surfaces=surfaces,
+                              volumes=volumes)
+    # Method 'chains' has constant lengths by construction (constant_lengths is unused there).
+    loose = ks if ip.method == "chains" else integrate_structures(
+        structures, fits, frames, graphs=own, surfaces=surfaces,
+        params=dataclasses.replace(ip, constant_lengths=False))
     seconds = time.perf_counter() - t0
     mm = 1000.0 * ks.positions
     table, _ = evaluate_method(gt, list(mm), [ks.parents] * len(frames), method=variant)

@@ -764,6 +764,17 @@ properties:
           fit, against one of its branch points (the square root of its residual''s weight; reebkin.kin.refine.RefineWeights.ends):
           1 weighs it as one branch point, more pulls the limb''s end joint to it.'
         default: 2.0
+      chain_pose_fit:
+        type: string
+        enum:
+        - none
+        - volume
+        description: 'Method ''chains'': ''none'' keeps each frame''s joints as read off its Reeb graph;
+          ''volume'' then fits them, frame by frame, into the frame''s own visual hull (bones inside it
+          by a share of their learnt thickness, every hull voxel explained by a bone, end joints at the
+          own graph''s end nodes, continuity in time; reebkin.kin.shapefit), so that a limb the graph
+          lost is still placed in the body; needs the hulls (reebkin integrate --hulls).'
+        default: none
       bvh_order:
         type: string
         enum:
