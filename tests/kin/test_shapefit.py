@@ -119,9 +119,9 @@ def test_articulation_jacobian_matches_finite_differences():
 
 
 def test_link_radii_of_a_capsule():
-    field = _field()
+    occ, origin = _capsule(A, B, 0.05)
     x = np.array([[[0.15, 0.15, 0.15], [0.35, 0.15, 0.15], [0.55, 0.15, 0.15]]])
-    radii = link_radii(x, PARENTS, [field])
+    radii = link_radii(x, PARENTS, [(occ, origin, VOXEL)])
     assert radii[0] == 0.0
     np.testing.assert_allclose(radii[1:], 0.05, atol=0.011)
 

@@ -163,14 +163,14 @@ def _bone_points(x, parents, links, t):
     return a[:, None] + t[None, :, None] * (b - a)[:, None]
 
 
-def link_radii(positions, parents, fields, *, observed=None):
+def link_radii(positions, parents, volumes, *, observed=None):
     """Thickness (m) of each link: the median depth of its bone inside the hulls.
 
     Parameters
     ----------
     positions : (F, J, 3) float64
     parents : (J,) int64
-    fields : sequence of VolumeField, length F
+    volumes : sequence of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size), length F
     observed : (F, J) bool, optional
         Frames whose own data show each joint's branch; the depth is taken
         over those when a link has :data:`MIN_RADIUS_FRAMES` of them.
@@ -180,12 +180,17 @@ def link_radii(positions, parents, fields, *, observed=None):
     (J,) float64
         0 for the root.
 
+    Notes
+    -----
+    The depth of a point is the distance transform of the occupancy
+    (:func:`scipy.ndimage.distance_transform_edt`, less half a voxel),
+    interpolated; a bone's depth is the median over its samples, clipped at 0.
+
     Examples
     --------
     >>> occ = np.zeros((20, 9, 9), bool); occ[2:18, 2:7, 2:7] = True
-    >>> f = VolumeField(occ, np.zeros(3), 0.01)
     >>> x = np.array([[[0.04, 0.04, 0.04], [0.14, 0.04, 0.04]]])
-    >>> link_radii(x, np.array([-1, 0]), [f]).round(3).tolist()
+    >>> link_radii(x, np.array([-1, 0]), [(occ, np.zeros(3), 0.01)]).round(3).tolist()
     [0.0, 0.025]
     """
     positions = np.asarray(positions, dtype=np.float64)
@@ -193,10 +198,13 @@ def link_radii(positions, parents, fields, *, observed=None):
     links = np.flatnonzero(parents >= 0)
     t = (np.arange(BONE_SAMPLES) + 0.5) / BONE_SAMPLES
     depth = np.zeros((len(positions), len(links)))
-    for f, field in enumerate(fields):
-        pts = _bone_points(positions[f], parents, links, t)
-        d, _ = field(pts.reshape(-1, 3))
-        depth[f] = np.median(np.maximum(-d.reshape(len(links), -1), 0.0), axis=1)
+    for f in range(len(positions)):
+        occupancy, origin, voxel_size = volumes[f]
+        inside = distance_transform_edt(np.pad(np.asarray(occupancy, dtype=bool), 1)) - 0.5
+        pts = _bone_points(positions[f], parents, links, t).reshape(-1, 3)
+        coords = ((pts - np.asarray(origin, dtype=np.float64)) / float(voxel_size) + 1.0).T
+        d = float(voxel_size) * map_coordinates(inside, coords, order=1, mode="constant", cval=0.0)
+        depth[f] = np.median(np.maximum(d.reshape(len(links), -1), 0.0), axis=1)
     out = np.zeros(len(parents))
     for k, j in enumerate(links):
         use = np.ones(len(positions), dtype=bool)
@@ -449,9 +457,8 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
         raise ValueError(f"positions must be (F, {len(parents)}, 3), not {positions.shape}")
     if len(volumes) != len(positions):
         raise ValueError(f"{len(volumes)} volume(s) for {len(positions)} frame(s)")
-    fields = [VolumeField(*v) for v in volumes]
     if radii is None:
-        radii = link_radii(positions, parents, fields, observed=observed)
+        radii = link_radii(positions, parents, volumes, observed=observed)
     pairs = []
     for group in rigid_groups:
         group = list(group)
@@ -461,7 +468,9 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
                 pairs.append((a, b, float(np.median(d))))
     out = np.empty_like(positions)
     previous = None
-    for f, field in enumerate(fields):
+    for f in range(len(positions)):
+        # One field at a time: a clip's fields together would hold gigabytes.
+        field = VolumeField(*volumes[f])
         targets = None if end_targets is None else end_targets[f]
         out[f] = fit_frame(positions[f], parents, lengths, field, radii, end_targets=targets,
                            previous=previous, rigid_pairs=pairs, weights=weights)
