@@ -6,7 +6,8 @@ pairwise SIM; ``cluster``: piecewise kinematic structure (Sec 2.5);
 ``integrate``: one structure over all frames, joints table and BVH (Sec 2.5);
 ``chains``: compact constant-length chains on each frame's own graph;
 ``refine``: a frame's joints fitted to its branches; ``sidearm``: an arm
-lying on the torso traced down the side of the surface.
+lying on the torso traced down the side of the surface; ``shapefit``: a
+frame's joints fitted into its own visual hull.
 """
 
 from .cluster import (BRANCHES, ClusterParams, PiecewiseStructure, cluster_segments,
@@ -26,6 +27,7 @@ from .chains import (ChainStructure, branch_paths, chain_structure, compass_walk
                      wrist_arc)
 from .refine import RefineWeights, impose_lengths, refine_frame
 from .sidearm import is_hanging, side_arm
+from .shapefit import ShapeFitWeights, VolumeField, fit_frame, fit_volumes, link_radii
 
 __all__ = ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "fit_interval",
            "level_of", "spring_pairs",
@@ -41,4 +43,5 @@ __all__ = ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "f
            "consistent_labels", "facing_from_branches", "frame_branches",
            "label_ends", "nearest_point_to_lines", "smooth_tracks", "trunk_frames", "two_link_ik",
            "wrist_arc", "RefineWeights", "impose_lengths", "refine_frame", "is_hanging",
-           "side_arm"]
+           "side_arm", "ShapeFitWeights", "VolumeField", "fit_frame", "fit_volumes",
+           "link_radii"]
