@@ -1,5 +1,6 @@
 import functools
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -271,3 +272,82 @@ def get_picture_outputs(wildcards):
     dataset = wildcards.dataset
     return expand("results/figures/{dataset}/reeb/{frame:06d}.reeb.png", dataset=dataset,
                   frame=get_picture_frames(dataset))
+
+
+# Cluster sizing of every rule, in one place: threads, memory (mem_mb) and wall time (runtime, in
+# minutes) as SLURM asks for them. The per-job and per-frame figures come from the benchmark files
+# of the default run and the tiny test run (`benchmarks/bench_cluster_scale.py` prints them); the
+# sizes below add headroom. A job touching `frames` frames asks for
+#   mem_mb  = (mem base + mem per frame * frames) * attempt      (a retry after an OOM kill asks for more)
+#   runtime = max(RUNTIME_MIN, ceil((s base + s per frame * frames) * RUNTIME_SAFETY * attempt / 60))
+# where `frames` is a chunk's for hull, mesh and reeb, an interval's for fit, cluster and segments,
+# one for a picture and the dataset's for the rest (silhouettes: per camera). The per-frame
+# figures are at the default 15 cameras; every stage is one process on one core.
+JOB_SIZES = {
+    # rule: (mem base MB, mem MB per frame, s base, s per frame)
+    "synth": (400, 1.0, 20.0, 1.0),
+    "silhouettes": (250, 0.1, 10.0, 0.1),
+    "hull": (300, 0.5, 10.0, 0.5),
+    "mesh": (600, 0.5, 10.0, 0.5),
+    "reeb": (300, 0.5, 10.0, 1.0),
+    "select": (300, 0.5, 10.0, 0.1),
+    "fit": (300, 1.0, 10.0, 0.5),
+    "cluster": (300, 0.5, 10.0, 0.1),
+    "integrate": (500, 2.0, 10.0, 0.5),
+    "segments": (400, 0.0, 10.0, 0.1),
+    "baseline": (500, 2.0, 10.0, 0.5),
+    "baseline_budget": (500, 2.0, 10.0, 0.5),
+    "evaluate": (300, 0.5, 10.0, 0.1),
+    "figures": (500, 2.0, 20.0, 0.5),
+    "picture": (400, 0.0, 10.0, 0.0),
+    "gather": (200, 0.0, 10.0, 0.0),
+}
+RUNTIME_SAFETY = 3.0
+RUNTIME_MIN = 5
+# Every stage is a single-threaded process: a job needs one core.
+JOB_THREADS = 1
+
+
+def _dataset_frame_count(dataset):
+    """Frames of a dataset from its dataset.json, without asking the synth checkpoint.
+
+    Resources are sized when a job is made, after its inputs (and so the dataset) exist; before
+    that, and for a dataset whose file is missing, the default chunk size stands in.
+    """
+    path = Path(get_dataset_dir(dataset)) / "dataset.json"
+    if path.exists():
+        return len(json.loads(path.read_text())["frames"])
+    return get_section(dataset, "execution").get("frames_per_job", 20)
+
+
+def get_job_frames(scope):
+    """Frames one job touches, by scope ('chunk', 'interval', 'frame', 'dataset' or 'none')."""
+    def frames(wildcards):
+        if scope == "chunk":
+            lo, hi = (int(x) for x in wildcards.chunk.split("-"))
+            return hi - lo + 1
+        if scope == "interval":
+            return get_section(wildcards.dataset, "select").get("interval_size", 24)
+        if scope == "frame":
+            return 1
+        if scope == "dataset":
+            return _dataset_frame_count(wildcards.dataset)
+        if scope == "none":
+            return 0
+        raise ValueError(f"get_job_frames: scope '{scope}' is not chunk, interval, frame, dataset or none")
+    return frames
+
+
+def get_mem_mb(rule, scope):
+    """Resources function: the memory (MB) of one job of `rule`, from JOB_SIZES."""
+    base, per_frame = JOB_SIZES[rule][:2]
+    frames = get_job_frames(scope)
+    return lambda wildcards, attempt: int(math.ceil(base + per_frame * frames(wildcards))) * attempt
+
+
+def get_runtime(rule, scope):
+    """Resources function: the wall time (minutes) of one job of `rule`, from JOB_SIZES."""
+    base, per_frame = JOB_SIZES[rule][2:]
+    frames = get_job_frames(scope)
+    return lambda wildcards, attempt: max(
+        RUNTIME_MIN, int(math.ceil((base + per_frame * frames(wildcards)) * RUNTIME_SAFETY * attempt / 60)))

@@ -11,6 +11,10 @@ rule baseline:
         structure="results/baselines/{dataset}/{method}.structure.json",
     log:
         "logs/baselines/{dataset}/{method}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("baseline", "dataset"),
+        runtime=get_runtime("baseline", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -35,6 +39,10 @@ rule baseline_budget:
         structure="results/baselines/{dataset}/kimimaro_budget.structure.json",
     log:
         "logs/baselines/{dataset}/kimimaro_budget.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("baseline_budget", "dataset"),
+        runtime=get_runtime("baseline_budget", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -57,6 +65,10 @@ rule evaluate:
         joint_set="results/eval/{dataset}/{method}.joint_set.tsv",
     log:
         "logs/eval/{dataset}/{method}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("evaluate", "dataset"),
+        runtime=get_runtime("evaluate", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -84,6 +96,10 @@ rule figures:
         summary=report("results/figures/{dataset}/summary.png", caption="../report/summary.rst", category="Evaluation", subcategory="{dataset}"),
     log:
         "logs/figures/{dataset}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("figures", "dataset"),
+        runtime=get_runtime("figures", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -103,6 +119,14 @@ rule picture:
         report("results/figures/{dataset}/reeb/{frame}.reeb.png", caption="../report/reeb.rst", category="Reeb graphs", subcategory="{dataset}"),
     log:
         "logs/figures/{dataset}/reeb/{frame}.log",
+    benchmark:
+        "results/benchmarks/pictures/{dataset}/{frame}.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("picture", "frame"),
+        runtime=get_runtime("picture", "frame"),
+    group:
+        "pictures"
     conda:
         "../envs/reebkin.yaml"
     wildcard_constraints:

@@ -11,6 +11,10 @@ checkpoint select:
         intervals="results/select/{dataset}/intervals.tsv",
     log:
         "logs/select/{dataset}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("select", "dataset"),
+        runtime=get_runtime("select", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -31,6 +35,12 @@ rule fit:
         "results/fit/{dataset}/{interval}.fit.npz",
     log:
         "logs/fit/{dataset}/{interval}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("fit", "interval"),
+        runtime=get_runtime("fit", "interval"),
+    group:
+        "intervals"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -50,6 +60,12 @@ rule cluster:
         "results/kin/{dataset}/{interval}.kin.json",
     log:
         "logs/kin/{dataset}/{interval}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("cluster", "interval"),
+        runtime=get_runtime("cluster", "interval"),
+    group:
+        "intervals"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -71,6 +87,10 @@ rule integrate:
         bvh="results/{dataset}/skeleton.bvh",
     log:
         "logs/integrate/{dataset}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("integrate", "dataset"),
+        runtime=get_runtime("integrate", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -93,6 +113,14 @@ rule segments:
         report("results/figures/{dataset}/segments/{interval}.segments.png", caption="../report/segments.rst", category="Structures", subcategory="{dataset}"),
     log:
         "logs/figures/{dataset}/segments/{interval}.log",
+    benchmark:
+        "results/benchmarks/segments/{dataset}/{interval}.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("segments", "interval"),
+        runtime=get_runtime("segments", "interval"),
+    group:
+        "intervals"
     conda:
         "../envs/reebkin.yaml"
     params:

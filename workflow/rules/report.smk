@@ -1,6 +1,18 @@
 # Tables gathered across datasets, sweep points and jobs, for the Snakemake report.
 
 
+# Gathering a table or an index takes a second: on a cluster these run where Snakemake runs (the
+# login node), not as jobs of their own in the queue.
+localrules:
+    all,
+    timing,
+    configuration,
+    datasets_table,
+    sweep_table,
+    picture_index,
+    segments_index,
+
+
 rule timing:
     input:
         lambda wildcards: get_dataset_outputs(),
@@ -8,6 +20,12 @@ rule timing:
         report("results/tables/timing.tsv", caption="../report/timing.rst", category="Run"),
     log:
         "logs/tables/timing.log",
+    benchmark:
+        "results/benchmarks/tables/timing.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     shell:
@@ -19,6 +37,12 @@ rule configuration:
         report("results/tables/config.yaml", caption="../report/config.rst", category="Run"),
     log:
         "logs/tables/config.log",
+    benchmark:
+        "results/benchmarks/tables/config.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:
@@ -34,6 +58,12 @@ rule datasets_table:
         report("results/tables/datasets.tsv", caption="../report/datasets.rst", category="Evaluation"),
     log:
         "logs/tables/datasets.log",
+    benchmark:
+        "results/benchmarks/tables/datasets.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:
@@ -50,6 +80,12 @@ rule sweep_table:
         plot=report("results/sweeps/{sweep}.png", caption="../report/sweep.rst", category="Sweeps"),
     log:
         "logs/sweeps/{sweep}.log",
+    benchmark:
+        "results/benchmarks/sweeps/{sweep}.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:
@@ -66,6 +102,12 @@ rule picture_index:
         "results/figures/{dataset}/reeb.index.tsv",
     log:
         "logs/figures/{dataset}/reeb.index.log",
+    benchmark:
+        "results/benchmarks/indices/{dataset}/reeb.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     shell:
@@ -79,6 +121,12 @@ rule segments_index:
         "results/figures/{dataset}/segments.index.tsv",
     log:
         "logs/figures/{dataset}/segments.index.log",
+    benchmark:
+        "results/benchmarks/indices/{dataset}/segments.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     shell:

@@ -9,6 +9,12 @@ rule silhouettes:
         "results/silhouettes/{dataset}/{camera}.silhouettes.tsv",
     log:
         "logs/silhouettes/{dataset}/{camera}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("silhouettes", "dataset"),
+        runtime=get_runtime("silhouettes", "dataset"),
+    group:
+        "cameras"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -28,6 +34,12 @@ rule hull:
         "results/hull/{dataset}/{chunk}.hull.tsv",
     log:
         "logs/hull/{dataset}/{chunk}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("hull", "chunk"),
+        runtime=get_runtime("hull", "chunk"),
+    group:
+        "frames"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -44,10 +56,19 @@ rule hull:
 rule mesh:
     input:
         "results/hull/{dataset}/{chunk}.hull.tsv",
+        # A job run on its own (a cluster job) resolves the frames of its chunk from dataset.json, so
+        # the synth checkpoint's output must be an input there too.
+        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
     output:
         "results/mesh/{dataset}/{chunk}.mesh.tsv",
     log:
         "logs/mesh/{dataset}/{chunk}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("mesh", "chunk"),
+        runtime=get_runtime("mesh", "chunk"),
+    group:
+        "frames"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -64,10 +85,19 @@ rule mesh:
 rule reeb:
     input:
         "results/mesh/{dataset}/{chunk}.mesh.tsv",
+        # A job run on its own (a cluster job) resolves the frames of its chunk from dataset.json, so
+        # the synth checkpoint's output must be an input there too.
+        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
     output:
         "results/reeb/{dataset}/{chunk}.reeb.tsv",
     log:
         "logs/reeb/{dataset}/{chunk}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("reeb", "chunk"),
+        runtime=get_runtime("reeb", "chunk"),
+    group:
+        "frames"
     conda:
         "../envs/reebkin.yaml"
     benchmark:

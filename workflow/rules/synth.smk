@@ -5,6 +5,10 @@ checkpoint synth:
         directory("resources/datasets/{dataset}"),
     log:
         "logs/synth/{dataset}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("synth", "dataset"),
+        runtime=get_runtime("synth", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
