@@ -25,4 +25,5 @@ dependencies:
       - pybullet>=3.2.6
       - kimimaro>=4
       - potpourri3d>=1.0
+      - snakemake-executor-plugin-slurm>=2.8,<3
       - -e .

@@ -304,6 +304,8 @@ JOB_SIZES = {
 }
 RUNTIME_SAFETY = 3.0
 RUNTIME_MIN = 5
+# Frames a synthetic dataset is sized for before it exists (a clip of a few seconds at 30 fps).
+SYNTH_FRAMES_GUESS = 300
 # Every stage is a single-threaded process: a job needs one core.
 JOB_THREADS = 1
 
@@ -311,13 +313,14 @@ JOB_THREADS = 1
 def _dataset_frame_count(dataset):
     """Frames of a dataset from its dataset.json, without asking the synth checkpoint.
 
-    Resources are sized when a job is made, after its inputs (and so the dataset) exist; before
-    that, and for a dataset whose file is missing, the default chunk size stands in.
+    Resources are sized when a job is made, after its inputs (and so the dataset) exist. Only the
+    synth job comes before its dataset: it is sized by the source's max_frames, else by
+    SYNTH_FRAMES_GUESS.
     """
     path = Path(get_dataset_dir(dataset)) / "dataset.json"
     if path.exists():
         return len(json.loads(path.read_text())["frames"])
-    return get_section(dataset, "execution").get("frames_per_job", 20)
+    return get_source(dataset).get("max_frames") or SYNTH_FRAMES_GUESS
 
 
 def get_job_frames(scope):

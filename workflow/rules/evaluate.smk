@@ -69,6 +69,8 @@ rule evaluate:
     resources:
         mem_mb=get_mem_mb("evaluate", "dataset"),
         runtime=get_runtime("evaluate", "dataset"),
+    group:
+        "evaluation"
     conda:
         "../envs/reebkin.yaml"
     benchmark:

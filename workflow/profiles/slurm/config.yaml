@@ -1,13 +1,35 @@
-# A SLURM cluster through snakemake-executor-plugin-slurm:
-#   pip install snakemake-executor-plugin-slurm
-#   snakemake --workflow-profile workflow/profiles/slurm
-# Raise execution.frames_per_job (config) so that each job carries enough work for a queue.
+# A SLURM cluster through snakemake-executor-plugin-slurm (installed by `pip install -e ".[cluster]"`
+# or environment.yml). On a login node, in a working directory on the shared file system:
+#   .venv/bin/snakemake --workflow-profile workflow/profiles/slurm
+# Snakemake stays on the login node, runs the local rules (tables, indices) itself and submits
+# every other job with sbatch, sized by the rule's threads, mem_mb and runtime (JOB_SIZES in
+# workflow/rules/common.smk). What a site changes is marked SITE below; README.md, "Cluster".
 executor: slurm
+# Jobs queued or running at once.
 jobs: 100
+# Outputs appear on the shared file system some seconds after a job ends on its node.
 latency-wait: 60
 rerun-incomplete: true
 show-failed-logs: true
+# A job killed for memory or time comes back once with twice the memory and wall time (the sizes
+# are functions of the attempt).
+retries: 1
+# One cluster job per group of jobs: a chunk's hull, mesh and Reeb graph one after the other
+# ("frames", each chunk of execution.frames_per_job frames), an interval's fit, clustering and
+# picture ("intervals"); and bundles of independent jobs side by side, four cameras' silhouettes,
+# the four methods' evaluations, three Reeb graph pictures, each bundle asking for as many cores.
+# SITE: on nodes with fewer cores, lower these (1 turns a bundle off).
+group-components:
+  - cameras=4
+  - evaluation=4
+  - pictures=3
 default-resources:
-  mem_mb: 2000
-  runtime: 30
-  cpus_per_task: 1
+  # SITE: the partition and account to charge; leave out what the site does not need.
+  # slurm_partition: "<partition>"
+  # slurm_account: "<account>"
+  mem_mb: 1000
+  runtime: 15
+# SITE, the software: by default every job runs the Snakemake and reebkin of the virtual
+# environment Snakemake was started from (.venv of the checkout, on the shared file system).
+# For the conda route, where every rule gets workflow/envs/reebkin.yaml, uncomment:
+# software-deployment-method: conda
