@@ -77,7 +77,7 @@ def _interval_frames(work, dataset, interval):
     with open(table) as fh:
         for row in csv.DictReader(fh, delimiter="\t"):
             if int(row["interval"]) == int(interval):
-                return int(row["end"]) - int(row["start"]) + 1
+                return int(row["stop"]) - int(row["start"]) + 1
     raise SystemExit(f"{table}: no interval {interval}")
 
 
@@ -166,8 +166,12 @@ def _group_sizes():
     return {k: int(v) for k, v in (item.split("=") for item in profile.get("group-components", []))}
 
 
-def plan(costs, *, frames, cameras, frames_per_job, interval_size, overlap, synth):
-    """The stages of one run: [(stage, [(rule, frames) per rule job ...], group, stages it reads)]."""
+def plan(*, frames, cameras, frames_per_job, interval_size, overlap, synth, evaluated):
+    """The stages of one run: [(stage, [(rule, frames) per rule job ...], group, stages it reads)].
+
+    A synthetic dataset is synthesised first; one with ground truth is evaluated (the baselines,
+    the evaluation of every method and the figures).
+    """
     n_chunks = math.ceil(frames / frames_per_job)
     n_intervals = max(1, math.ceil((frames - overlap) / (interval_size - overlap)))
     chunk = [min(frames_per_job, frames)] * n_chunks
@@ -183,7 +187,8 @@ def plan(costs, *, frames, cameras, frames_per_job, interval_size, overlap, synt
               ("evaluate", [("evaluate", frames)] * 4, "evaluation", ["integrate", "baseline_budget"]),
               ("figures", [("figures", frames)], None, ["evaluate"]),
               ("pictures", [("picture", 1)] * 3, "pictures", ["frames"])]
-    return stages
+    evaluation = {"baseline", "baseline_budget", "evaluate", "figures"}
+    return [s for s in stages if evaluated or s[0] not in evaluation]
 
 
 def _job_cost(costs, rule, frames):
@@ -263,11 +268,15 @@ def main():
                 "interval_size": section_params({}, "select").interval_size,
                 "overlap": section_params({}, "select").overlap}
     costs = {r["rule"]: r for r in rows}
-    capture = [plan(costs, frames=args.frames, cameras=args.cameras, synth=False, **defaults)]
-    sweep = [plan(costs, frames=args.sweep_frames, cameras=15, synth=True, **defaults)] * args.points
+    capture = f"capture, {args.frames} frames x {args.cameras} cameras"
+    workloads = [
+        (capture, [plan(frames=args.frames, cameras=args.cameras, synth=False, evaluated=False, **defaults)]),
+        (capture + ", with ground truth",
+         [plan(frames=args.frames, cameras=args.cameras, synth=False, evaluated=True, **defaults)]),
+        (f"sweep, {args.points} points of {args.sweep_frames} frames",
+         [plan(frames=args.sweep_frames, cameras=15, synth=True, evaluated=True, **defaults)] * args.points)]
     out = []
-    for label, stages in ((f"capture, {args.frames} frames x {args.cameras} cameras", capture),
-                          (f"sweep, {args.points} points of {args.sweep_frames} frames", sweep)):
+    for label, stages in workloads:
         for n in (int(c) for c in args.cores.split(",")):
             cpu, n_jobs, critical, wall = simulate(stages, costs, overhead, n)
             out.append({"workload": label, "cores": n, "cluster_jobs": n_jobs, "cpu_h": cpu / 3600,

@@ -11,6 +11,7 @@ import subprocess
 
 import pandas as pd
 import pytest
+import yaml
 
 from test_workflow import ROOT, TINY, _snakemake, _workdir
 
@@ -18,13 +19,13 @@ PROFILE = ROOT / "workflow" / "profiles" / "slurm"
 # The rules the profile keeps off the queue (localrules in workflow/rules/report.smk).
 LOCAL_RULES = {"timing", "configuration", "datasets_table", "sweep_table", "picture_index", "segments_index"}
 # The test cluster has no accounting database, so the plugin asks squeue for job states (kept
-# 600 s by MinJobAge); the first status check comes early because the tiny jobs are short. Its
-# one node has the machine's cores, so bundles of independent jobs are cut to two (a bundle of k
-# side-by-side jobs asks for k cores).
+# 600 s by MinJobAge); the first status check comes early because the tiny jobs are short.
 SLURM_ARGS = ["--workflow-profile", str(PROFILE), "--slurm-status-command", "squeue", "--slurm-no-account",
-              "--slurm-init-seconds-before-status-checks", "5", "--latency-wait", "10",
-              "--group-components", "cameras=2", "evaluation=2", "pictures=2"]
+              "--slurm-init-seconds-before-status-checks", "5", "--latency-wait", "10"]
 # "... submitted with SLURM jobid 12 (log: .../slurm_logs/rule_synth/..." or ".../group_frames_.../".
+# The profile's largest bundle of independent jobs (group-components) asks for this many cores.
+BUNDLE_CORES = max(int(item.split("=")[1]) for item in
+                   yaml.safe_load((PROFILE / "config.yaml").read_text())["group-components"])
 _SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: .*?/slurm_logs/(rule|group)_(\w+)/")
 # What the two runs write that must agree byte for byte: every table, structure and BVH file
 # (timing.tsv and the benchmark files are the runs' own wall times).
@@ -36,14 +37,17 @@ def _cluster_problem():
     if shutil.which("sinfo") is None or shutil.which("sbatch") is None:
         return "no SLURM client (sinfo, sbatch) on PATH; `bash scripts/slurm_cluster.sh start` brings up a cluster"
     try:
-        res = subprocess.run(["sinfo", "-h", "-N", "-o", "%t"], capture_output=True, text=True, timeout=30)
+        res = subprocess.run(["sinfo", "-h", "-N", "-o", "%t %c"], capture_output=True, text=True, timeout=30)
     except subprocess.TimeoutExpired:
         return "sinfo did not answer within 30 s"
     if res.returncode:
         return f"no SLURM controller answers ({res.stderr.strip()}); `bash scripts/slurm_cluster.sh start`"
-    states = res.stdout.split()
-    if not any(s.rstrip("*~#!%$@^-") in ("idle", "mix", "mixed", "alloc", "allocated") for s in states):
-        return f"no SLURM node takes jobs (node states: {states or 'none'})"
+    nodes = [line.split() for line in res.stdout.splitlines() if line.strip()]
+    up = [int(cpus) for state, cpus in nodes if state.rstrip("*~#!%$@^-") in ("idle", "mix", "mixed", "alloc", "allocated")]
+    if not up:
+        return f"no SLURM node takes jobs (nodes: {res.stdout.split() or 'none'})"
+    if max(up) < BUNDLE_CORES:
+        return f"no SLURM node has the {BUNDLE_CORES} cores a bundle of the profile asks for (nodes: {up} cores)"
     return None
 
 

@@ -16,13 +16,13 @@ show-failed-logs: true
 retries: 1
 # One cluster job per group of jobs: a chunk's hull, mesh and Reeb graph one after the other
 # ("frames", each chunk of execution.frames_per_job frames), an interval's fit, clustering and
-# picture ("intervals"); and bundles of independent jobs side by side, four cameras' silhouettes,
-# the four methods' evaluations, three Reeb graph pictures, each bundle asking for as many cores.
-# SITE: on nodes with fewer cores, lower these (1 turns a bundle off).
+# picture ("intervals"); and bundles of independent jobs side by side (two cameras' silhouettes,
+# two methods' evaluations, two Reeb graph pictures), a bundle of k asking for k cores.
+# SITE: with many cores per node, raise these (cameras=5 makes 3 jobs of 15 cameras).
 group-components:
-  - cameras=4
-  - evaluation=4
-  - pictures=3
+  - cameras=2
+  - evaluation=2
+  - pictures=2
 default-resources:
   # SITE: the partition and account to charge; leave out what the site does not need.
   # slurm_partition: "<partition>"
