@@ -9,6 +9,10 @@ rule check:
         "results/check/{dataset}/check.tsv",
     log:
         "logs/check/{dataset}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("check", "dataset"),
+        runtime=get_runtime("check", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:

@@ -11,6 +11,10 @@ rule baseline:
         structure="results/baselines/{dataset}/{method}.structure.json",
     log:
         "logs/baselines/{dataset}/{method}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("baseline", "dataset"),
+        runtime=get_runtime("baseline", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -36,6 +40,10 @@ rule baseline_budget:
         structure="results/baselines/{dataset}/kimimaro_budget.structure.json",
     log:
         "logs/baselines/{dataset}/kimimaro_budget.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("baseline_budget", "dataset"),
+        runtime=get_runtime("baseline_budget", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -58,6 +66,12 @@ rule evaluate:
         joint_set="results/eval/{dataset}/{method}.joint_set.tsv",
     log:
         "logs/eval/{dataset}/{method}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("evaluate", "dataset"),
+        runtime=get_runtime("evaluate", "dataset"),
+    group:
+        "evaluation"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -86,6 +100,10 @@ rule figures:
         summary=report("results/figures/{dataset}/summary.png", caption="../report/summary.rst", category="Evaluation", subcategory="{dataset}"),
     log:
         "logs/figures/{dataset}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("figures", "dataset"),
+        runtime=get_runtime("figures", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -106,6 +124,14 @@ rule picture:
         report("results/figures/{dataset}/reeb/{frame}.reeb.png", caption="../report/reeb.rst", category="Reeb graphs", subcategory="{dataset}"),
     log:
         "logs/figures/{dataset}/reeb/{frame}.log",
+    benchmark:
+        "results/benchmarks/pictures/{dataset}/{frame}.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("picture", "frame"),
+        runtime=get_runtime("picture", "frame"),
+    group:
+        "pictures"
     conda:
         "../envs/reebkin.yaml"
     wildcard_constraints:
@@ -127,14 +153,17 @@ rule quality:
         joints=lambda wildcards: [get_method_result(wildcards, m)["joints"] for m in get_quality_methods(wildcards.dataset)],
         structures=lambda wildcards: [get_method_result(wildcards, m)["structure"] for m in get_quality_methods(wildcards.dataset)],
         hulls=get_stage_manifests("hull", "hull"),
-        silhouettes=get_silhouette_inputs,
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        dataset=get_manifest_input,
     output:
         frames=expand("results/eval/{{dataset}}/{method}.quality.tsv", method=METHODS),
         summaries=expand("results/eval/{{dataset}}/{method}.quality_summary.tsv", method=METHODS),
         joints=expand("results/eval/{{dataset}}/{method}.quality_joints.tsv", method=METHODS),
     log:
         "logs/eval/{dataset}/quality.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("quality", "dataset"),
+        runtime=get_runtime("quality", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -143,9 +172,10 @@ rule quality:
         methods=lambda wildcards: get_quality_methods(wildcards.dataset),
         frames=get_all_frames,
         hulls=get_frame_pattern("hull", "hull", "npz"),
-        silhouettes=get_silhouette_pattern,
+        studio=get_studio_args,
+        silhouettes=get_silhouettes_pattern_args,
     shell:
-        "reebkin quality --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --methods {params.methods:q} --joints {input.joints:q} --structures {input.structures:q} --frames {params.frames} --frames-tables {output.frames:q} --summaries {output.summaries:q} --joints-tables {output.joints:q} 2> {log:q}"
+        "reebkin quality {params.studio} {params.silhouettes} --hulls {params.hulls:q} --methods {params.methods:q} --joints {input.joints:q} --structures {input.structures:q} --frames {params.frames} --frames-tables {output.frames:q} --summaries {output.summaries:q} --joints-tables {output.joints:q} 2> {log:q}"
 
 
 rule overlay:
@@ -153,21 +183,25 @@ rule overlay:
         joints=lambda wildcards: get_method_result(wildcards, "reebkin")["joints"],
         structure=lambda wildcards: get_method_result(wildcards, "reebkin")["structure"],
         hulls=get_stage_manifests("hull", "hull"),
-        silhouettes=get_silhouette_inputs,
-        dataset=lambda wildcards: get_dataset_dir(wildcards.dataset),
+        dataset=get_manifest_input,
     output:
         png=report("results/figures/{dataset}/overlay.png", caption="../report/overlay.rst", category="Structures", subcategory="{dataset}"),
         gif=report("results/figures/{dataset}/overlay.gif", caption="../report/overlay_animation.rst", category="Structures", subcategory="{dataset}"),
     log:
         "logs/figures/{dataset}/overlay.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("overlay", "dataset"),
+        runtime=get_runtime("overlay", "dataset"),
     conda:
         "../envs/reebkin.yaml"
     benchmark:
         "results/benchmarks/overlay/{dataset}.tsv"
     params:
         hulls=get_frame_pattern("hull", "hull", "npz"),
-        silhouettes=get_silhouette_pattern,
+        studio=get_studio_args,
+        silhouettes=get_silhouettes_pattern_args,
         frames=lambda wildcards: ",".join(str(f) for f in get_picture_frames(wildcards.dataset)),
         cfg=get_cli_params("figures"),
     shell:
-        "reebkin overlay --dataset {input.dataset:q} --silhouettes {params.silhouettes:q} --hulls {params.hulls:q} --joints {input.joints:q} --structure {input.structure:q} --frames {params.frames} --params {params.cfg:q} --png {output.png:q} --gif {output.gif:q} 2> {log:q}"
+        "reebkin overlay {params.studio} {params.silhouettes} --hulls {params.hulls:q} --joints {input.joints:q} --structure {input.structure:q} --frames {params.frames} --params {params.cfg:q} --png {output.png:q} --gif {output.gif:q} 2> {log:q}"

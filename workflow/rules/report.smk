@@ -1,6 +1,22 @@
 # Tables gathered across datasets, sweep points and jobs, for the Snakemake report.
 
 
+# Gathering a table or an index takes a second: on a cluster these run where Snakemake runs (the
+# login node), not as jobs of their own in the queue.
+localrules:
+    all,
+    timing,
+    configuration,
+    datasets_table,
+    sweep_table,
+    picture_index,
+    segments_index,
+    dropped_cameras_table,
+    quality_table,
+    dropped_cameras_table,
+    quality_table,
+
+
 rule timing:
     input:
         lambda wildcards: get_dataset_outputs(),
@@ -8,6 +24,12 @@ rule timing:
         report("results/tables/timing.tsv", caption="../report/timing.rst", category="Run"),
     log:
         "logs/tables/timing.log",
+    benchmark:
+        "results/benchmarks/tables/timing.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     shell:
@@ -19,6 +41,12 @@ rule configuration:
         report("results/tables/config.yaml", caption="../report/config.rst", category="Run"),
     log:
         "logs/tables/config.log",
+    benchmark:
+        "results/benchmarks/tables/config.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:
@@ -34,6 +62,12 @@ rule datasets_table:
         report("results/tables/datasets.tsv", caption="../report/datasets.rst", category="Evaluation"),
     log:
         "logs/tables/datasets.log",
+    benchmark:
+        "results/benchmarks/tables/datasets.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:
@@ -49,6 +83,12 @@ rule dropped_cameras_table:
         report("results/tables/dropped_cameras.tsv", caption="../report/dropped_cameras.rst", category="Run"),
     log:
         "logs/tables/dropped_cameras.log",
+    benchmark:
+        "results/benchmarks/tables/dropped_cameras.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:
@@ -65,6 +105,12 @@ rule sweep_table:
         plot=report("results/sweeps/{sweep}.png", caption="../report/sweep.rst", category="Sweeps"),
     log:
         "logs/sweeps/{sweep}.log",
+    benchmark:
+        "results/benchmarks/sweeps/{sweep}.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:
@@ -81,6 +127,12 @@ rule picture_index:
         "results/figures/{dataset}/reeb.index.tsv",
     log:
         "logs/figures/{dataset}/reeb.index.log",
+    benchmark:
+        "results/benchmarks/indices/{dataset}/reeb.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     shell:
@@ -94,6 +146,12 @@ rule segments_index:
         "results/figures/{dataset}/segments.index.tsv",
     log:
         "logs/figures/{dataset}/segments.index.log",
+    benchmark:
+        "results/benchmarks/indices/{dataset}/segments.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     shell:
@@ -107,6 +165,12 @@ rule quality_table:
         report("results/tables/quality.tsv", caption="../report/quality.rst", category="Evaluation"),
     log:
         "logs/tables/quality.log",
+    benchmark:
+        "results/benchmarks/tables/quality.tsv"
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("gather", "none"),
+        runtime=get_runtime("gather", "none"),
     conda:
         "../envs/reebkin.yaml"
     params:

@@ -10,6 +10,12 @@ rule silhouettes:
         "results/silhouettes/{dataset}/{camera}.silhouettes.tsv",
     log:
         "logs/silhouettes/{dataset}/{camera}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("silhouettes", "dataset"),
+        runtime=get_runtime("silhouettes", "dataset"),
+    group:
+        "cameras"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -31,6 +37,12 @@ rule hull:
         "results/hull/{dataset}/{chunk}.hull.tsv",
     log:
         "logs/hull/{dataset}/{chunk}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("hull", "chunk"),
+        runtime=get_runtime("hull", "chunk"),
+    group:
+        "frames"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -49,10 +61,19 @@ rule mesh:
     input:
         get_mesh_inputs,
         checked="results/check/{dataset}/check.tsv",
+        # A job run on its own (a cluster job) resolves the frames of its chunk from the dataset, so
+        # the synth checkpoint's output (or the studio's manifest) must be an input there too.
+        dataset=get_manifest_input,
     output:
         "results/mesh/{dataset}/{chunk}.mesh.tsv",
     log:
         "logs/mesh/{dataset}/{chunk}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("mesh", "chunk"),
+        runtime=get_runtime("mesh", "chunk"),
+    group:
+        "frames"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -69,10 +90,19 @@ rule mesh:
 rule reeb:
     input:
         "results/mesh/{dataset}/{chunk}.mesh.tsv",
+        # A job run on its own (a cluster job) resolves the frames of its chunk from the dataset, so
+        # the synth checkpoint's output (or the studio's manifest) must be an input there too.
+        dataset=get_manifest_input,
     output:
         "results/reeb/{dataset}/{chunk}.reeb.tsv",
     log:
         "logs/reeb/{dataset}/{chunk}.log",
+    threads: JOB_THREADS
+    resources:
+        mem_mb=get_mem_mb("reeb", "chunk"),
+        runtime=get_runtime("reeb", "chunk"),
+    group:
+        "frames"
     conda:
         "../envs/reebkin.yaml"
     benchmark:

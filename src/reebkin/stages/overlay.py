@@ -15,7 +15,8 @@ import numpy as np
 from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
 from ..params import from_mapping
-from .quality import structure_branches, joints_to_world, load_views, read_masks
+from .quality import joints_to_world, load_views, read_masks, structure_branches
+from .silhouettes import add_studio_arguments, studio_of
 
 __all__ = ["add_arguments", "run"]
 
@@ -28,8 +29,9 @@ _ANIMATION_CAMERAS = 2
 
 def add_arguments(parser):
     """Register the command-line arguments."""
-    parser.add_argument("--dataset", required=True, type=Path, help="dataset directory (calibration.json)")
-    parser.add_argument("--silhouettes", required=True, help="silhouette path pattern with {camera} and {frame}")
+    add_studio_arguments(parser)
+    parser.add_argument("--silhouettes", default=None,
+                        help="silhouette path pattern with {camera} and {frame} (default: the studio's own)")
     parser.add_argument("--hulls", required=True, help="hull .npz path pattern with {frame}")
     parser.add_argument("--joints", required=True, type=Path, help="joints .parquet")
     parser.add_argument("--structure", required=True, type=Path, help="structure .json")
@@ -48,7 +50,10 @@ def run(args):
     from .evaluate import load_structure
 
     params = from_mapping(FiguresParams, args.params, where="config key 'figures'")
-    cameras, _ = load_views(args.dataset)
+    studio = studio_of(args)
+    cameras, _ = load_views(studio)
+    if not cameras:
+        raise ReebkinError(f"{studio.manifest}: the overlay needs cameras; a {studio.input_form} studio has none")
     frames, positions, parents, fixed, _ = load_structure(args.joints, args.structure)
     if not len(frames):
         raise ReebkinError(f"{args.joints}: no frames to draw; re-run the stage that writes it")
@@ -62,19 +67,19 @@ def run(args):
         raise ReebkinError(f"{args.joints}: lacks frame(s) {absent[:5]} to draw; set figures.frames_shown "
                            "to frames the dataset has")
     picked = [cameras[i] for i in spread_cameras(cameras, _FIGURE_CAMERAS)]
-    masks = [read_masks(args.silhouettes, picked, f) for f in shown]
+    masks = [read_masks(args.silhouettes, picked, f, studio) for f in shown]
     hulls = []
     for f in shown:
         h = load_hull(args.hulls.format(frame=f"{f:06d}"))
         hulls.append((h.occupancy, h.origin, h.voxel_size))
-    structures = [(joints_to_world(positions[index[f]]), parents[index[f]]) for f in shown]
+    structures = [(joints_to_world(positions[index[f]], studio), parents[index[f]]) for f in shown]
     plot_overlay(args.png, picked, masks, hulls, structures, frames=shown, branches=branches, dpi=params.dpi,
                  max_points=params.max_points)
 
     animated = [int(f) for f in frames[::params.animation_stride]]
     picked = [cameras[i] for i in spread_cameras(cameras, _ANIMATION_CAMERAS)]
-    masks = [read_masks(args.silhouettes, picked, f) for f in animated]
-    structures = [(joints_to_world(positions[index[f]]), parents[index[f]]) for f in animated]
+    masks = [read_masks(args.silhouettes, picked, f, studio) for f in animated]
+    structures = [(joints_to_world(positions[index[f]], studio), parents[index[f]]) for f in animated]
     animate_overlay(args.gif, picked, masks, structures, frames=animated, branches=branches,
                     fps=params.animation_fps)
     log.info("overlay of %d frames and animation of %d frames written", len(shown), len(animated))

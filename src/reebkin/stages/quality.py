@@ -23,6 +23,7 @@ from ..errors import ReebkinError
 from ..evaluate.plausibility import (SILHOUETTE_TOLERANCE_M, HullDistance, SilhouetteDistance,
                                      acceleration_magnitude, bone_inside_hull, left_right_pairs,
                                      left_right_swaps)
+from .silhouettes import add_studio_arguments, studio_of
 
 __all__ = ["add_arguments", "run", "load_views", "joints_to_world", "read_masks", "structure_branches", "method_tables", "FRAME_COLUMNS",
            "SUMMARY_COLUMNS", "JOINT_COLUMNS"]
@@ -43,10 +44,10 @@ JOINT_COLUMNS = ("method", "joint", "branch", "inside_silhouettes_pct", "silhoue
 
 def add_arguments(parser):
     """Register the command-line arguments."""
-    parser.add_argument("--dataset", required=True, type=Path,
-                        help="dataset directory (calibration.json, dataset.json for the fps)")
-    parser.add_argument("--silhouettes", required=True,
-                        help="silhouette path pattern with {camera} and {frame} (those the hull used)")
+    add_studio_arguments(parser)
+    parser.add_argument("--silhouettes", default=None,
+                        help="silhouette path pattern with {camera} and {frame} (those the hull used; "
+                             "default: the studio's own silhouettes)")
     parser.add_argument("--hulls", required=True, help="hull .npz path pattern with {frame}")
     parser.add_argument("--methods", required=True, nargs="+", help="method names written in the tables")
     parser.add_argument("--joints", required=True, nargs="+", type=Path,
@@ -62,55 +63,48 @@ def add_arguments(parser):
                         help="optional per-joint .tsv of each method")
 
 
-def load_views(dataset_dir):
-    """Cameras and frame rate of a dataset directory.
-
-    The one place the quality and overlay stages read a dataset's calibration,
-    so that a new dataset loader replaces it alone.
+def load_views(studio):
+    """Cameras and frame rate of a dataset, read through its manifest.
 
     Returns
     -------
     cameras : tuple of Camera
-        World frame of the library (Y up, metres).
+        World frame of the library (Y up, metres); empty for a studio without cameras
+        (volumes or meshes), whose silhouette criterion is then not computed.
     fps : float
     """
-    from ..camera import load_calibration
+    from ..studio import load_cameras
 
-    dataset_dir = Path(dataset_dir)
-    cameras = load_calibration(dataset_dir / "calibration.json")
-    path = dataset_dir / "dataset.json"
-    try:
-        fps = float(json.loads(path.read_text())["fps"])
-    except FileNotFoundError:
-        raise ReebkinError(f"{path}: not found; a dataset directory needs dataset.json with its fps")
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ReebkinError(f"{path}: needs a numeric 'fps' ({exc}); add it")
-    return cameras, fps
+    cameras = load_cameras(studio) if studio.calibration is not None else ()
+    return cameras, float(studio.fps)
 
 
-def joints_to_world(positions_mm):
-    """Joints of a results table (the dataset's axes, mm) in the library's world (Y up, metres).
+def joints_to_world(positions_mm, studio):
+    """Joints of a results table (the dataset's axes, mm) in the library's world (Y up, metres)."""
+    return studio.axes.from_studio_mm(positions_mm)
 
-    Today a dataset's world is the library's; a studio in other axes converts here.
+
+def read_masks(pattern, cameras, frame, studio):
+    """One frame's silhouettes, one per camera (None where the file is absent).
+
+    `pattern` names the silhouettes stage's masks; None reads the studio's own.
     """
-    return np.asarray(positions_mm, dtype=np.float64) / 1000.0
-
-
-def read_masks(pattern, cameras, frame):
-    """One frame's silhouettes, one per camera (None where the file is absent)."""
     import cv2
+
+    from ..studio.inputs import read_mask
 
     masks = []
     for cam in cameras:
-        path = Path(pattern.format(frame=f"{frame:06d}", camera=cam.id))
-        if not path.is_file():
-            masks.append(None)
-            continue
-        mask = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-        if mask is None:
-            raise ReebkinError(f"{path}: frame {frame} camera '{cam.id}' silhouette is not an image; "
-                               "re-run the silhouettes stage")
-        if mask.shape != (cam.height, cam.width):
+        if pattern is None:
+            path = studio.input_path(camera=cam.id, frame=frame)
+            mask = read_mask(studio, cam.id, frame)
+        else:
+            path = Path(pattern.format(frame=f"{frame:06d}", camera=cam.id))
+            mask = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) if path.is_file() else None
+            if mask is None and path.is_file():
+                raise ReebkinError(f"{path}: frame {frame} camera '{cam.id}' silhouette is not an image; "
+                                   "re-run the silhouettes stage")
+        if mask is not None and mask.shape != (cam.height, cam.width):
             raise ReebkinError(f"{path}: frame {frame} camera '{cam.id}' silhouette is {mask.shape[::-1]}, "
                                f"the calibration says {cam.width}x{cam.height}; fix one of them")
         masks.append(mask)
@@ -169,7 +163,8 @@ def run(args):
     if args.joints_tables and len(args.joints_tables) != n:
         raise ReebkinError(f"--joints-tables lists {len(args.joints_tables)} files for {n} --methods; "
                            "give one per method or none")
-    cameras, fps = load_views(args.dataset)
+    studio = studio_of(args)
+    cameras, fps = load_views(studio)
     wanted = None if args.frames is None else np.asarray(args.frames, dtype=np.int64)
     first = _load(args.joints[0], args.structures[0], wanted)
     frames = first[0]
@@ -180,19 +175,23 @@ def run(args):
     missing_masks = 0
     for k, frame in enumerate(frames):
         frame = int(frame)
-        masks = read_masks(args.silhouettes, cameras, frame)
+        masks = read_masks(args.silhouettes, cameras, frame, studio)
         missing_masks += sum(m is None for m in masks)
-        if all(m is None for m in masks):
-            raise ReebkinError(f"{args.silhouettes}: frame {frame} has no silhouette of any camera; "
-                               "give the pattern the hull stage used")
-        silhouettes = SilhouetteDistance(cameras, masks)
+        if cameras and all(m is None for m in masks):
+            raise ReebkinError(f"{args.silhouettes or studio.manifest}: frame {frame} has no silhouette of "
+                               "any camera; give the pattern the hull stage used")
+        silhouettes = SilhouetteDistance(cameras, masks) if cameras else None
         h = load_hull(args.hulls.format(frame=f"{frame:06d}"))
         hull = HullDistance(h.occupancy, h.origin, h.voxel_size)
         for m, (_, positions, parents, *_rest) in enumerate(loaded):
-            world = joints_to_world(positions[k])
-            d = silhouettes.distance_m(world)
-            w = np.where(np.isnan(d), -np.inf, d).max(axis=1, initial=-np.inf)
-            worst[m].append(np.where(np.isfinite(world).all(axis=1), w, np.nan))
+            world = joints_to_world(positions[k], studio)
+            if silhouettes is None:
+                # A studio without cameras (volumes or meshes): no silhouette to judge against.
+                worst[m].append(np.full(len(world), np.nan))
+            else:
+                d = silhouettes.distance_m(world)
+                w = np.where(np.isnan(d), -np.inf, d).max(axis=1, initial=-np.inf)
+                worst[m].append(np.where(np.isfinite(world).all(axis=1), w, np.nan))
             bones[m].append(bone_inside_hull(world, parents[k], hull))
     if missing_masks:
         log.warning("%s: %d silhouettes absent (those cameras were not checked)", args.silhouettes, missing_masks)
