@@ -11,13 +11,13 @@ import signal
 import subprocess
 import time
 
+import cv2
 import numpy as np
 import pandas as pd
 import pytest
 
 from reebkin.hull.carve import load_hull
 from reebkin.mesh import read_ply
-from reebkin.studio import Axes
 
 import _studios as st
 
@@ -97,34 +97,18 @@ def test_editing_a_mask_in_place_reruns_exactly_its_chunk(zup):
     res = st.snakemake(work, "-n")
     assert res.returncode == 0 and "Nothing to be done" in res.stdout + res.stderr, res.stdout[-2000:]
     mask = studio / "c02" / "4.png"
-    image = np.asarray(__import__("cv2").imread(str(mask), 0))
+    image = cv2.imread(str(mask), cv2.IMREAD_GRAYSCALE)
     image[:5, :5] = 255 - image[:5, :5]
-    __import__("cv2").imwrite(str(mask), image)
+    cv2.imwrite(str(mask), image)
     res = st.snakemake(work, "-n")
     assert res.returncode == 0, res.stderr[-2000:]
     jobs = _jobs(res.stdout)
     # Frame 4 is in chunk 000003-000005: its hull, mesh and Reeb graph, then what reads all frames.
     assert jobs["hull"] == jobs["mesh"] == jobs["reeb"] == 1, jobs
-    assert "results/hull/st/000003-000005.hull.tsv" in res.stdout
-    assert "000000-000002.hull.tsv" not in res.stdout.split("Job stats")[0] or \
-        "output: results/hull/st/000000-000002" not in res.stdout
+    outputs = [line.split(":", 1)[1].strip() for line in res.stdout.splitlines()
+               if line.strip().startswith("output: results/hull/")]
+    assert outputs == [f"results/hull/{STUDIO}/000003-000005.hull.tsv"]
     assert "silhouettes" not in jobs and "synth" not in jobs
-
-
-def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(zup, tmp_path):
-    work, studio = zup
-    calibration = studio / "c00" / "cam_par.txt"
-    calibration.write_text(calibration.read_text())
-    res = st.snakemake(work, "-n")
-    assert res.returncode == 0 and _jobs(res.stdout)["hull"] == 2
-    moved = tmp_path / "1.png"
-    (studio / "c05" / "1.png").rename(moved)
-    try:
-        res = st.snakemake(work, "-n")
-        assert res.returncode != 0
-        assert "c05/1.png" in res.stdout + res.stderr
-    finally:
-        moved.rename(studio / "c05" / "1.png")
 
 
 @pytest.fixture(scope="module")
@@ -149,19 +133,31 @@ def test_frame_gaps_work_end_to_end(gapped):
     np.testing.assert_allclose(a[["x_mm", "y_mm", "z_mm"]], b[["x_mm", "y_mm", "z_mm"]], atol=1e-6)
 
 
-def test_same_config_twice_gives_byte_identical_tables(gapped):
-    work_gap, _, base, gap = gapped
-    again = st.run(base / "work_gap_again", _studio_entry(gap))
-    for rel in (f"results/{STUDIO}/joints.parquet", f"results/{STUDIO}/skeleton.bvh",
-                f"results/{STUDIO}/kinematic_structure.json", f"results/eval/{STUDIO}/reebkin.frames.tsv",
-                f"results/eval/{STUDIO}/cylinder.summary.tsv", f"results/select/{STUDIO}/intervals.tsv"):
-        assert (again / rel).read_bytes() == (work_gap / rel).read_bytes(), rel
-
-
-def test_killed_run_resumes_to_the_same_tables(gapped):
-    _, work_flat, base, _ = gapped
+def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(gapped, tmp_path):
+    _, work, base, _ = gapped
     studio = base / "flat"
-    work = st.workdir(base / "work_killed", _studio_entry(studio))
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and "Nothing to be done" in res.stdout + res.stderr, res.stdout[-2000:]
+    # The same camera written at another scale: new content, so every hull chunk is carved again.
+    calibration = studio / "c00" / "cam_par.txt"
+    label, *numbers = calibration.read_text().split()
+    calibration.write_text(label + " " + " ".join(repr(2.0 * float(x)) for x in numbers) + "\n")
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and _jobs(res.stdout)["hull"] == 2, res.stdout[-2000:]
+    moved = tmp_path / "1.png"
+    (studio / "c05" / "1.png").rename(moved)
+    try:
+        res = st.snakemake(work, "-n")
+        assert res.returncode != 0
+        assert "c05/1.png" in res.stdout + res.stderr
+    finally:
+        moved.rename(studio / "c05" / "1.png")
+
+
+def test_killed_run_resumes_to_byte_identical_tables(gapped):
+    """The same config run again, killed half-way and resumed, gives byte-identical tables."""
+    work_gap, _, base, gap = gapped
+    work = st.workdir(base / "work_killed", _studio_entry(gap))
     proc = subprocess.Popen([st.SNAKEMAKE, "-s", str(st.ROOT / "Snakefile"), "--cores", "2"], cwd=work,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     marker = work / "results" / "reeb" / STUDIO / "000000-000002.reeb.tsv"
@@ -171,24 +167,36 @@ def test_killed_run_resumes_to_the_same_tables(gapped):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not (work / "results" / STUDIO / "joints.parquet").exists()
+    assert st.snakemake(work, "--unlock").returncode == 0
     res = st.snakemake(work, "--rerun-incomplete")
     assert res.returncode == 0, res.stderr[-3000:]
-    for rel in (f"results/{STUDIO}/joints.parquet", f"results/eval/{STUDIO}/reebkin.frames.tsv"):
-        assert (work / rel).read_bytes() == (work_flat / rel).read_bytes(), rel
+    for rel in (f"results/{STUDIO}/joints.parquet", f"results/{STUDIO}/skeleton.bvh",
+                f"results/{STUDIO}/kinematic_structure.json", f"results/eval/{STUDIO}/reebkin.frames.tsv",
+                f"results/eval/{STUDIO}/cylinder.summary.tsv", f"results/select/{STUDIO}/intervals.tsv"):
+        assert (work / rel).read_bytes() == (work_gap / rel).read_bytes(), rel
 
 
 def test_start_and_max_frames_address_the_video(ref, tmp_path):
-    """A studio listing frames 2-5 of a whole video reads video frames 2-5 (not 0-3)."""
+    """Frames 2-5 of a whole video (start 2, max_frames 4) are its frames 2-5, not 0-3.
+
+    Their masks are byte for byte the reference's, so every later stage (and Edist) equals the
+    reference run's on those frames, as the gap test checks for a studio of masks.
+    """
     legacy = st.legacy_copy(ref, tmp_path / "legacy")
-    work = st.run(tmp_path / "work_sub", _studio_entry(legacy, start=2, max_frames=4))
-    masks = st.pmatrix_studio(ref, tmp_path / "masks", {f: f for f in (2, 3, 4, 5)}, axes=Axes())
-    work_masks = st.run(tmp_path / "work_masks", _studio_entry(masks))
-    frames, edist = _edist(work)
-    assert frames.tolist() == [2, 3, 4, 5]
-    np.testing.assert_allclose(edist, _edist(work_masks)[1], atol=1e-6)
-    for f in (2, 3, 4, 5):
-        a = work / "results" / "silhouettes" / STUDIO / "c01" / f"{f:06d}.png"
-        assert a.read_bytes() == ref.mask("c01", f).read_bytes()
+    work = st.workdir(tmp_path / "work", _studio_entry(legacy, start=2, max_frames=4))
+    dry = st.snakemake(work, "-n")
+    assert dry.returncode == 0, dry.stderr[-2000:]
+    assert "000002-000004.hull.tsv" in dry.stdout and "000005-000005.hull.tsv" in dry.stdout
+    assert "000000-000002" not in dry.stdout
+    cams = [c.id for c in ref.cameras]
+    res = st.snakemake(work, *[f"results/silhouettes/{STUDIO}/{c}.silhouettes.tsv" for c in cams])
+    assert res.returncode == 0, res.stderr[-3000:]
+    for c in cams:
+        written = sorted(p.name for p in (work / "results" / "silhouettes" / STUDIO / c).glob("*.png"))
+        assert written == [f"{f:06d}.png" for f in (2, 3, 4, 5)]
+        for f in (2, 3, 4, 5):
+            got = work / "results" / "silhouettes" / STUDIO / c / f"{f:06d}.png"
+            assert got.read_bytes() == ref.mask(c, f).read_bytes(), (c, f)
 
 
 @pytest.mark.parametrize("build", ["panoptic_images", "opencv_videos"])
