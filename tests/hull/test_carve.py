@@ -231,6 +231,8 @@ def test_load_hull_errors(tmp_path):
 def _studio_dir(tmp_path, sphere_studio, *, drop=None):
     cams, masks = sphere_studio
     save_calibration(tmp_path / "ds" / "calibration.json", cams)
+    (tmp_path / "ds" / "dataset.json").write_text(json.dumps(
+        {"fps": 30, "frames": [0, 1], "cameras": [c.id for c in cams]}))
     for frame in (0, 1):
         for cam in cams:
             if (frame, cam.id) == drop:
