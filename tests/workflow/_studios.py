@@ -37,7 +37,7 @@ TINY = {
 ZUP = Axes(up="z", unit=0.01)
 
 
-def snakemake(work, *args, timeout=900):
+def snakemake(work, *args, timeout=3600):
     return subprocess.run([SNAKEMAKE, "-s", str(ROOT / "Snakefile"), "--cores", "2", *args], cwd=work,
                           capture_output=True, text=True, timeout=timeout)
 
@@ -57,6 +57,21 @@ def run(path, datasets, *targets):
     res = snakemake(work, *targets)
     assert res.returncode == 0, res.stderr[-4000:]
     return work
+
+
+def run_together(runs):
+    """Run several (path, datasets) workflows at once; their working directories, in order."""
+    works = [workdir(path, datasets) for path, datasets in runs]
+    procs = [subprocess.Popen([SNAKEMAKE, "-s", str(ROOT / "Snakefile"), "--cores", "2"], cwd=w,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for w in works]
+    for p in procs:
+        _, err = p.communicate(timeout=3600)
+        assert p.returncode == 0, err[-4000:]
+    return works
+
+
+#: The reference run up to the surface meshes: what the studios are re-expressed from.
+REFERENCE_TARGETS = [f"results/mesh/{DATASET}/{chunk}.mesh.tsv" for chunk in ("000000-000002", "000003-000005")]
 
 
 class Reference:

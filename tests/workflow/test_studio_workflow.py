@@ -28,8 +28,15 @@ STUDIO = "st"
 
 @pytest.fixture(scope="module")
 def ref(tmp_path_factory):
-    work = st.run(tmp_path_factory.mktemp("reference"), st.TINY["datasets"])
+    """The reference up to its meshes (masks, hulls, meshes; the dataset's ground truth)."""
+    work = st.run(tmp_path_factory.mktemp("reference"), st.TINY["datasets"], *st.REFERENCE_TARGETS)
     return st.Reference(work)
+
+
+@pytest.fixture(scope="module")
+def ref_full(ref):
+    """The reference run to its end (joints, baselines, evaluation)."""
+    return st.Reference(st.run(ref.work, st.TINY["datasets"]))
 
 
 def _studio_entry(path, **extra):
@@ -73,8 +80,9 @@ def zup(ref, tmp_path_factory):
     return st.run(base / "work", _studio_entry(studio)), studio
 
 
-def test_pmatrix_zup_studio_round_trip(ref, zup):
+def test_pmatrix_zup_studio_round_trip(ref_full, zup):
     """Joints come out in the studio's axes (Z up, mm) and equal the reference's converted back."""
+    ref = ref_full
     work, _ = zup
     got, want = _joints(work), ref.joints()
     assert list(got["frame"]) == list(want["frame"]) and list(got["joint"]) == list(want["joint"])
@@ -109,71 +117,6 @@ def test_editing_a_mask_in_place_reruns_exactly_its_chunk(zup):
                if line.strip().startswith("output: results/hull/")]
     assert outputs == [f"results/hull/{STUDIO}/000003-000005.hull.tsv"]
     assert "silhouettes" not in jobs and "synth" not in jobs
-
-
-@pytest.fixture(scope="module")
-def gapped(ref, tmp_path_factory):
-    """Frames 0, 1, 2, 4, 5 under their own numbers (a gap at 3), and renumbered 0-4."""
-    base = tmp_path_factory.mktemp("gaps")
-    keep = [0, 1, 2, 4, 5]
-    gap = st.pmatrix_studio(ref, base / "gap", {f: f for f in keep})
-    flat = st.pmatrix_studio(ref, base / "flat", {f: i for i, f in enumerate(keep)})
-    return (st.run(base / "work_gap", _studio_entry(gap)), st.run(base / "work_flat", _studio_entry(flat)),
-            base, gap)
-
-
-def test_frame_gaps_work_end_to_end(gapped):
-    work_gap, work_flat, _, _ = gapped
-    frames, edist = _edist(work_gap)
-    flat_frames, flat_edist = _edist(work_flat)
-    assert frames.tolist() == [0, 1, 2, 4, 5] and flat_frames.tolist() == [0, 1, 2, 3, 4]
-    np.testing.assert_allclose(edist, flat_edist, atol=1e-6)
-    a, b = _joints(work_gap), _joints(work_flat)
-    assert sorted(a["frame"].unique()) == [0, 1, 2, 4, 5]
-    np.testing.assert_allclose(a[["x_mm", "y_mm", "z_mm"]], b[["x_mm", "y_mm", "z_mm"]], atol=1e-6)
-
-
-def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(gapped, tmp_path):
-    _, work, base, _ = gapped
-    studio = base / "flat"
-    res = st.snakemake(work, "-n")
-    assert res.returncode == 0 and "Nothing to be done" in res.stdout + res.stderr, res.stdout[-2000:]
-    # The same camera written at another scale: new content, so every hull chunk is carved again.
-    calibration = studio / "c00" / "cam_par.txt"
-    label, *numbers = calibration.read_text().split()
-    calibration.write_text(label + " " + " ".join(repr(2.0 * float(x)) for x in numbers) + "\n")
-    res = st.snakemake(work, "-n")
-    assert res.returncode == 0 and _jobs(res.stdout)["hull"] == 2, res.stdout[-2000:]
-    moved = tmp_path / "1.png"
-    (studio / "c05" / "1.png").rename(moved)
-    try:
-        res = st.snakemake(work, "-n")
-        assert res.returncode != 0
-        assert "c05/1.png" in res.stdout + res.stderr
-    finally:
-        moved.rename(studio / "c05" / "1.png")
-
-
-def test_killed_run_resumes_to_byte_identical_tables(gapped):
-    """The same config run again, killed half-way and resumed, gives byte-identical tables."""
-    work_gap, _, base, gap = gapped
-    work = st.workdir(base / "work_killed", _studio_entry(gap))
-    proc = subprocess.Popen([st.SNAKEMAKE, "-s", str(st.ROOT / "Snakefile"), "--cores", "2"], cwd=work,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    marker = work / "results" / "reeb" / STUDIO / "000000-000002.reeb.tsv"
-    deadline = time.time() + 600
-    while not marker.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    assert not (work / "results" / STUDIO / "joints.parquet").exists()
-    assert st.snakemake(work, "--unlock").returncode == 0
-    res = st.snakemake(work, "--rerun-incomplete")
-    assert res.returncode == 0, res.stderr[-3000:]
-    for rel in (f"results/{STUDIO}/joints.parquet", f"results/{STUDIO}/skeleton.bvh",
-                f"results/{STUDIO}/kinematic_structure.json", f"results/eval/{STUDIO}/reebkin.frames.tsv",
-                f"results/eval/{STUDIO}/cylinder.summary.tsv", f"results/select/{STUDIO}/intervals.tsv"):
-        assert (work / rel).read_bytes() == (work_gap / rel).read_bytes(), rel
 
 
 def test_start_and_max_frames_address_the_video(ref, tmp_path):
@@ -247,3 +190,69 @@ def test_mesh_studio_enters_at_the_reeb_stage(ref, tmp_path, suffix):
         # The voxelised mesh (the baselines' hull) covers the reference hull's voxels.
         hull, want = load_hull(work / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz"), ref.hull(f)
         assert abs(hull.volume - want.volume) < 0.35 * want.volume
+
+
+@pytest.fixture(scope="module")
+def gapped(ref, tmp_path_factory):
+    """Frames 0, 1, 2, 4, 5 under their own numbers (a gap at 3), and renumbered 0-4."""
+    base = tmp_path_factory.mktemp("gaps")
+    keep = [0, 1, 2, 4, 5]
+    gap = st.pmatrix_studio(ref, base / "gap", {f: f for f in keep})
+    flat = st.pmatrix_studio(ref, base / "flat", {f: i for i, f in enumerate(keep)})
+    work_gap, work_flat = st.run_together([(base / "work_gap", _studio_entry(gap)),
+                                           (base / "work_flat", _studio_entry(flat))])
+    return work_gap, work_flat, base, gap
+
+
+def test_frame_gaps_work_end_to_end(gapped):
+    work_gap, work_flat, _, _ = gapped
+    frames, edist = _edist(work_gap)
+    flat_frames, flat_edist = _edist(work_flat)
+    assert frames.tolist() == [0, 1, 2, 4, 5] and flat_frames.tolist() == [0, 1, 2, 3, 4]
+    np.testing.assert_allclose(edist, flat_edist, atol=1e-6)
+    a, b = _joints(work_gap), _joints(work_flat)
+    assert sorted(a["frame"].unique()) == [0, 1, 2, 4, 5]
+    np.testing.assert_allclose(a[["x_mm", "y_mm", "z_mm"]], b[["x_mm", "y_mm", "z_mm"]], atol=1e-6)
+
+
+def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(gapped, tmp_path):
+    _, work, base, _ = gapped
+    studio = base / "flat"
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and "Nothing to be done" in res.stdout + res.stderr, res.stdout[-2000:]
+    # The same camera written at another scale: new content, so every hull chunk is carved again.
+    calibration = studio / "c00" / "cam_par.txt"
+    label, *numbers = calibration.read_text().split()
+    calibration.write_text(label + " " + " ".join(repr(2.0 * float(x)) for x in numbers) + "\n")
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and _jobs(res.stdout)["hull"] == 2, res.stdout[-2000:]
+    moved = tmp_path / "1.png"
+    (studio / "c05" / "1.png").rename(moved)
+    try:
+        res = st.snakemake(work, "-n")
+        assert res.returncode != 0
+        assert "c05/1.png" in res.stdout + res.stderr
+    finally:
+        moved.rename(studio / "c05" / "1.png")
+
+
+def test_killed_run_resumes_to_byte_identical_tables(gapped):
+    """The same config run again, killed half-way and resumed, gives byte-identical tables."""
+    work_gap, _, base, gap = gapped
+    work = st.workdir(base / "work_killed", _studio_entry(gap))
+    proc = subprocess.Popen([st.SNAKEMAKE, "-s", str(st.ROOT / "Snakefile"), "--cores", "2"], cwd=work,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    marker = work / "results" / "reeb" / STUDIO / "000000-000002.reeb.tsv"
+    deadline = time.time() + 600
+    while not marker.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (work / "results" / STUDIO / "joints.parquet").exists()
+    assert st.snakemake(work, "--unlock").returncode == 0
+    res = st.snakemake(work, "--rerun-incomplete")
+    assert res.returncode == 0, res.stderr[-3000:]
+    for rel in (f"results/{STUDIO}/joints.parquet", f"results/{STUDIO}/skeleton.bvh",
+                f"results/{STUDIO}/kinematic_structure.json", f"results/eval/{STUDIO}/reebkin.frames.tsv",
+                f"results/eval/{STUDIO}/cylinder.summary.tsv", f"results/select/{STUDIO}/intervals.tsv"):
+        assert (work / rel).read_bytes() == (work_gap / rel).read_bytes(), rel
