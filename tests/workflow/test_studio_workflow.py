@@ -11,13 +11,13 @@ import signal
 import subprocess
 import time
 
+import cv2
 import numpy as np
 import pandas as pd
 import pytest
 
 from reebkin.hull.carve import load_hull
 from reebkin.mesh import read_ply
-from reebkin.studio import Axes
 
 import _studios as st
 
@@ -28,8 +28,15 @@ STUDIO = "st"
 
 @pytest.fixture(scope="module")
 def ref(tmp_path_factory):
-    work = st.run(tmp_path_factory.mktemp("reference"), st.TINY["datasets"])
+    """The reference up to its meshes (masks, hulls, meshes; the dataset's ground truth)."""
+    work = st.run(tmp_path_factory.mktemp("reference"), st.TINY["datasets"], *st.REFERENCE_TARGETS)
     return st.Reference(work)
+
+
+@pytest.fixture(scope="module")
+def ref_full(ref):
+    """The reference run to its end (joints, baselines, evaluation)."""
+    return st.Reference(st.run(ref.work, st.TINY["datasets"]))
 
 
 def _studio_entry(path, **extra):
@@ -73,8 +80,9 @@ def zup(ref, tmp_path_factory):
     return st.run(base / "work", _studio_entry(studio)), studio
 
 
-def test_pmatrix_zup_studio_round_trip(ref, zup):
+def test_pmatrix_zup_studio_round_trip(ref_full, zup):
     """Joints come out in the studio's axes (Z up, mm) and equal the reference's converted back."""
+    ref = ref_full
     work, _ = zup
     got, want = _joints(work), ref.joints()
     assert list(got["frame"]) == list(want["frame"]) and list(got["joint"]) == list(want["joint"])
@@ -97,98 +105,41 @@ def test_editing_a_mask_in_place_reruns_exactly_its_chunk(zup):
     res = st.snakemake(work, "-n")
     assert res.returncode == 0 and "Nothing to be done" in res.stdout + res.stderr, res.stdout[-2000:]
     mask = studio / "c02" / "4.png"
-    image = np.asarray(__import__("cv2").imread(str(mask), 0))
+    image = cv2.imread(str(mask), cv2.IMREAD_GRAYSCALE)
     image[:5, :5] = 255 - image[:5, :5]
-    __import__("cv2").imwrite(str(mask), image)
+    cv2.imwrite(str(mask), image)
     res = st.snakemake(work, "-n")
     assert res.returncode == 0, res.stderr[-2000:]
     jobs = _jobs(res.stdout)
     # Frame 4 is in chunk 000003-000005: its hull, mesh and Reeb graph, then what reads all frames.
     assert jobs["hull"] == jobs["mesh"] == jobs["reeb"] == 1, jobs
-    assert "results/hull/st/000003-000005.hull.tsv" in res.stdout
-    assert "000000-000002.hull.tsv" not in res.stdout.split("Job stats")[0] or \
-        "output: results/hull/st/000000-000002" not in res.stdout
+    outputs = [line.split(":", 1)[1].strip() for line in res.stdout.splitlines()
+               if line.strip().startswith("output: results/hull/")]
+    assert outputs == [f"results/hull/{STUDIO}/000003-000005.hull.tsv"]
     assert "silhouettes" not in jobs and "synth" not in jobs
 
 
-def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(zup, tmp_path):
-    work, studio = zup
-    calibration = studio / "c00" / "cam_par.txt"
-    calibration.write_text(calibration.read_text())
-    res = st.snakemake(work, "-n")
-    assert res.returncode == 0 and _jobs(res.stdout)["hull"] == 2
-    moved = tmp_path / "1.png"
-    (studio / "c05" / "1.png").rename(moved)
-    try:
-        res = st.snakemake(work, "-n")
-        assert res.returncode != 0
-        assert "c05/1.png" in res.stdout + res.stderr
-    finally:
-        moved.rename(studio / "c05" / "1.png")
-
-
-@pytest.fixture(scope="module")
-def gapped(ref, tmp_path_factory):
-    """Frames 0, 1, 2, 4, 5 under their own numbers (a gap at 3), and renumbered 0-4."""
-    base = tmp_path_factory.mktemp("gaps")
-    keep = [0, 1, 2, 4, 5]
-    gap = st.pmatrix_studio(ref, base / "gap", {f: f for f in keep})
-    flat = st.pmatrix_studio(ref, base / "flat", {f: i for i, f in enumerate(keep)})
-    return (st.run(base / "work_gap", _studio_entry(gap)), st.run(base / "work_flat", _studio_entry(flat)),
-            base, gap)
-
-
-def test_frame_gaps_work_end_to_end(gapped):
-    work_gap, work_flat, _, _ = gapped
-    frames, edist = _edist(work_gap)
-    flat_frames, flat_edist = _edist(work_flat)
-    assert frames.tolist() == [0, 1, 2, 4, 5] and flat_frames.tolist() == [0, 1, 2, 3, 4]
-    np.testing.assert_allclose(edist, flat_edist, atol=1e-6)
-    a, b = _joints(work_gap), _joints(work_flat)
-    assert sorted(a["frame"].unique()) == [0, 1, 2, 4, 5]
-    np.testing.assert_allclose(a[["x_mm", "y_mm", "z_mm"]], b[["x_mm", "y_mm", "z_mm"]], atol=1e-6)
-
-
-def test_same_config_twice_gives_byte_identical_tables(gapped):
-    work_gap, _, base, gap = gapped
-    again = st.run(base / "work_gap_again", _studio_entry(gap))
-    for rel in (f"results/{STUDIO}/joints.parquet", f"results/{STUDIO}/skeleton.bvh",
-                f"results/{STUDIO}/kinematic_structure.json", f"results/eval/{STUDIO}/reebkin.frames.tsv",
-                f"results/eval/{STUDIO}/cylinder.summary.tsv", f"results/select/{STUDIO}/intervals.tsv"):
-        assert (again / rel).read_bytes() == (work_gap / rel).read_bytes(), rel
-
-
-def test_killed_run_resumes_to_the_same_tables(gapped):
-    _, work_flat, base, _ = gapped
-    studio = base / "flat"
-    work = st.workdir(base / "work_killed", _studio_entry(studio))
-    proc = subprocess.Popen([st.SNAKEMAKE, "-s", str(st.ROOT / "Snakefile"), "--cores", "2"], cwd=work,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    marker = work / "results" / "reeb" / STUDIO / "000000-000002.reeb.tsv"
-    deadline = time.time() + 600
-    while not marker.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    assert not (work / "results" / STUDIO / "joints.parquet").exists()
-    res = st.snakemake(work, "--rerun-incomplete")
-    assert res.returncode == 0, res.stderr[-3000:]
-    for rel in (f"results/{STUDIO}/joints.parquet", f"results/eval/{STUDIO}/reebkin.frames.tsv"):
-        assert (work / rel).read_bytes() == (work_flat / rel).read_bytes(), rel
-
-
 def test_start_and_max_frames_address_the_video(ref, tmp_path):
-    """A studio listing frames 2-5 of a whole video reads video frames 2-5 (not 0-3)."""
+    """Frames 2-5 of a whole video (start 2, max_frames 4) are its frames 2-5, not 0-3.
+
+    Their masks are byte for byte the reference's, so every later stage (and Edist) equals the
+    reference run's on those frames, as the gap test checks for a studio of masks.
+    """
     legacy = st.legacy_copy(ref, tmp_path / "legacy")
-    work = st.run(tmp_path / "work_sub", _studio_entry(legacy, start=2, max_frames=4))
-    masks = st.pmatrix_studio(ref, tmp_path / "masks", {f: f for f in (2, 3, 4, 5)}, axes=Axes())
-    work_masks = st.run(tmp_path / "work_masks", _studio_entry(masks))
-    frames, edist = _edist(work)
-    assert frames.tolist() == [2, 3, 4, 5]
-    np.testing.assert_allclose(edist, _edist(work_masks)[1], atol=1e-6)
-    for f in (2, 3, 4, 5):
-        a = work / "results" / "silhouettes" / STUDIO / "c01" / f"{f:06d}.png"
-        assert a.read_bytes() == ref.mask("c01", f).read_bytes()
+    work = st.workdir(tmp_path / "work", _studio_entry(legacy, start=2, max_frames=4))
+    dry = st.snakemake(work, "-n")
+    assert dry.returncode == 0, dry.stderr[-2000:]
+    assert "000002-000004.hull.tsv" in dry.stdout and "000005-000005.hull.tsv" in dry.stdout
+    assert "000000-000002" not in dry.stdout
+    cams = [c.id for c in ref.cameras]
+    res = st.snakemake(work, *[f"results/silhouettes/{STUDIO}/{c}.silhouettes.tsv" for c in cams])
+    assert res.returncode == 0, res.stderr[-3000:]
+    for c in cams:
+        written = sorted(p.name for p in (work / "results" / "silhouettes" / STUDIO / c).glob("*.png"))
+        assert written == [f"{f:06d}.png" for f in (2, 3, 4, 5)]
+        for f in (2, 3, 4, 5):
+            got = work / "results" / "silhouettes" / STUDIO / c / f"{f:06d}.png"
+            assert got.read_bytes() == ref.mask(c, f).read_bytes(), (c, f)
 
 
 @pytest.mark.parametrize("build", ["panoptic_images", "opencv_videos"])
@@ -239,3 +190,69 @@ def test_mesh_studio_enters_at_the_reeb_stage(ref, tmp_path, suffix):
         # The voxelised mesh (the baselines' hull) covers the reference hull's voxels.
         hull, want = load_hull(work / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz"), ref.hull(f)
         assert abs(hull.volume - want.volume) < 0.35 * want.volume
+
+
+@pytest.fixture(scope="module")
+def gapped(ref, tmp_path_factory):
+    """Frames 0, 1, 2, 4, 5 under their own numbers (a gap at 3), and renumbered 0-4."""
+    base = tmp_path_factory.mktemp("gaps")
+    keep = [0, 1, 2, 4, 5]
+    gap = st.pmatrix_studio(ref, base / "gap", {f: f for f in keep})
+    flat = st.pmatrix_studio(ref, base / "flat", {f: i for i, f in enumerate(keep)})
+    work_gap, work_flat = st.run_together([(base / "work_gap", _studio_entry(gap)),
+                                           (base / "work_flat", _studio_entry(flat))])
+    return work_gap, work_flat, base, gap
+
+
+def test_frame_gaps_work_end_to_end(gapped):
+    work_gap, work_flat, _, _ = gapped
+    frames, edist = _edist(work_gap)
+    flat_frames, flat_edist = _edist(work_flat)
+    assert frames.tolist() == [0, 1, 2, 4, 5] and flat_frames.tolist() == [0, 1, 2, 3, 4]
+    np.testing.assert_allclose(edist, flat_edist, atol=1e-6)
+    a, b = _joints(work_gap), _joints(work_flat)
+    assert sorted(a["frame"].unique()) == [0, 1, 2, 4, 5]
+    np.testing.assert_allclose(a[["x_mm", "y_mm", "z_mm"]], b[["x_mm", "y_mm", "z_mm"]], atol=1e-6)
+
+
+def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(gapped, tmp_path):
+    _, work, base, _ = gapped
+    studio = base / "flat"
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and "Nothing to be done" in res.stdout + res.stderr, res.stdout[-2000:]
+    # The same camera written at another scale: new content, so every hull chunk is carved again.
+    calibration = studio / "c00" / "cam_par.txt"
+    label, *numbers = calibration.read_text().split()
+    calibration.write_text(label + " " + " ".join(repr(2.0 * float(x)) for x in numbers) + "\n")
+    res = st.snakemake(work, "-n")
+    assert res.returncode == 0 and _jobs(res.stdout)["hull"] == 2, res.stdout[-2000:]
+    moved = tmp_path / "1.png"
+    (studio / "c05" / "1.png").rename(moved)
+    try:
+        res = st.snakemake(work, "-n")
+        assert res.returncode != 0
+        assert "c05/1.png" in res.stdout + res.stderr
+    finally:
+        moved.rename(studio / "c05" / "1.png")
+
+
+def test_killed_run_resumes_to_byte_identical_tables(gapped):
+    """The same config run again, killed half-way and resumed, gives byte-identical tables."""
+    work_gap, _, base, gap = gapped
+    work = st.workdir(base / "work_killed", _studio_entry(gap))
+    proc = subprocess.Popen([st.SNAKEMAKE, "-s", str(st.ROOT / "Snakefile"), "--cores", "2"], cwd=work,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    marker = work / "results" / "reeb" / STUDIO / "000000-000002.reeb.tsv"
+    deadline = time.time() + 600
+    while not marker.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (work / "results" / STUDIO / "joints.parquet").exists()
+    assert st.snakemake(work, "--unlock").returncode == 0
+    res = st.snakemake(work, "--rerun-incomplete")
+    assert res.returncode == 0, res.stderr[-3000:]
+    for rel in (f"results/{STUDIO}/joints.parquet", f"results/{STUDIO}/skeleton.bvh",
+                f"results/{STUDIO}/kinematic_structure.json", f"results/eval/{STUDIO}/reebkin.frames.tsv",
+                f"results/eval/{STUDIO}/cylinder.summary.tsv", f"results/select/{STUDIO}/intervals.tsv"):
+        assert (work / rel).read_bytes() == (work_gap / rel).read_bytes(), rel
