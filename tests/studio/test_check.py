@@ -344,3 +344,13 @@ def test_the_check_allows_the_keys_the_loader_allows(studio, key):
     except ReebkinError as exc:
         assert "unknown key" not in str(exc)
     assert not [p for p in check_studio(studio) if "unknown key" in p.message]
+
+
+def test_a_volumes_studio_needs_no_cameras_or_calibration(tmp_path):
+    root = tmp_path / "s"
+    make_studio(root, layout="volumes")
+    _set_yaml(root, cameras=None, calibration=None)
+    (root / "calibration.json").unlink()
+    assert check_studio(root) == []
+    _set_yaml(root, cameras=[])
+    assert check_studio(root) == []

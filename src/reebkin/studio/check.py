@@ -88,14 +88,16 @@ def check_manifest(data, *, file, legacy=False):
     for key in data:
         if key not in allowed:
             problems.append(_error(file, None, None, f"unknown key '{key}'", f"remove it or use one of {list(allowed)}"))
-    for key in ("fps", "frames", "cameras"):
+    # Volumes and meshes are not carved from cameras: such a studio may list none.
+    geometry = any(k in data for k in ("volumes", "meshes"))
+    for key in ("fps", "frames") + (() if geometry else ("cameras",)):
         if key not in data:
             problems.append(_error(file, None, None, f"no '{key}' key", f"add '{key}' (see README.md)"))
     if "fps" in data and not (_is_number(data["fps"]) and data["fps"] > 0):
         problems.append(_error(file, None, None, f"'fps' is {data['fps']!r}", "make it a positive number"))
     if "frames" in data and not isinstance(data["frames"], dict):      # {first, last}: the loader's
         problems += _frame_problems(data["frames"], file)
-    if "cameras" in data:
+    if "cameras" in data and not (geometry and data["cameras"] == []):
         problems += _camera_list_problems(data["cameras"], file)
     if "up" in data and data["up"] not in UP_AXES:
         problems.append(_error(file, None, None, f"'up' is {data['up']!r}", f"use one of {list(UP_AXES)}"))
