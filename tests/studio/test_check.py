@@ -86,6 +86,14 @@ def _truncate(path, keep=0.5):
     path.write_bytes(data[:int(len(data) * keep)])
 
 
+def _shrunk(path):
+    """The mask with its subject cut to its upper third rows."""
+    mask = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    rows = np.flatnonzero(mask.any(axis=1))
+    mask[rows[0] + len(rows) // 3:] = 0
+    return mask
+
+
 def _drop_calibrated_camera(root):
     data = _calibration(root)
     data["cameras"] = data["cameras"][:3]
@@ -166,6 +174,8 @@ YAML_CASES = [
      "11.png", "mask is empty"),
     ("all-white mask", lambda r: _write_mask(r, "c00", 13, np.full((HEIGHT, WIDTH), 255, np.uint8)), "warning",
      "c00", 13, "13.png", "all white"),
+    ("a mask that disagrees", lambda r: _write_mask(r, "c01", 11, _shrunk(r / "c01" / "11.png")), "warning", "c01",
+     11, "11.png", "times smaller than the other cameras' masks"),
     ("one camera short of frames", lambda r: [(r / "c02" / f"{f}.png").unlink() for f in FRAMES[1:]], "error",
      "c02", 11, "11.png", "2 of 3 listed frames have no silhouette file (frames 11, 13)"),
 ]

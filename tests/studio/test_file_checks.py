@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from _tiny_studio import cameras, write_video
-from reebkin.studio.file_checks import ALL_WHITE_SHARE, check_mask, check_mesh, check_video, check_volume
+from reebkin.studio.file_checks import (ALL_WHITE_SHARE, AREA_MIN_CAMERAS, check_mask, check_mask_areas, check_mesh,
+                                       check_video, check_volume)
 
 
 @pytest.mark.parametrize("mask, messages", [
@@ -68,3 +69,24 @@ def test_check_volume_reads_mat_files_too(tmp_path):
 def test_check_mesh_of_an_unreadable_file(tmp_path):
     (tmp_path / "m.obj").write_text("not a mesh")
     assert [p.message.split(" (")[0] for p in check_mesh(tmp_path / "m.obj", frame=2)] == ["mesh has no triangles"]
+
+
+def _areas(n_cameras=6, n_frames=5):
+    # Cameras at different distances (different usual areas), a subject that grows over the frames.
+    return {(f"c{c}", f): (100 + 50 * c) * (1 + 0.3 * f) for c in range(n_cameras) for f in range(n_frames)}
+
+
+@pytest.mark.parametrize("factor, flagged", [(1.0, []), (0.7, []), (0.4, [("c3", 2)]), (2.5, [("c3", 2)])])
+def test_check_mask_areas_flags_one_mask_that_disagrees_with_the_others(factor, flagged):
+    areas = _areas()
+    areas[("c3", 2)] *= factor
+    problems = check_mask_areas(areas, files={("c3", 2): "c3/2.png"})
+    assert [(p.camera, p.frame) for p in problems] == flagged
+    assert all(p.severity == "warning" and p.file == "c3/2.png" for p in problems)
+
+
+def test_check_mask_areas_needs_enough_cameras_for_a_consensus():
+    areas = _areas(n_cameras=AREA_MIN_CAMERAS - 1)
+    areas[("c1", 2)] *= 0.1
+    assert check_mask_areas(areas) == []
+    assert check_mask_areas({}) == []

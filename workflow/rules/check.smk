@@ -16,6 +16,6 @@ rule check:
     params:
         studio=get_studio_args,
         frames=get_all_frames,
-        hull=get_cli_params("hull"),
+        hull=get_check_params,
     shell:
         "reebkin check {params.studio} --frames {params.frames} --hull {params.hull:q} --report {output:q} 2> {log:q}"

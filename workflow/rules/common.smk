@@ -362,15 +362,19 @@ def get_picture_outputs(wildcards):
 
 
 def get_check_inputs(wildcards):
-    """Input function of the check: the manifest, and those of the studio's files that exist.
+    """Input function of the check: the manifest and the calibration files that exist.
 
-    A missing file is left out so that the check runs and reports it (with its camera and
-    frame) rather than Snakemake stopping on a missing input; an existing one is an input so that
-    editing it re-runs the check.
+    A missing calibration file is left out so that the check runs and reports it rather than
+    Snakemake stopping on a missing input. Per-frame files are not inputs: editing one mask must
+    rerun only its own chunk (the hull rule declares it), not the check and through it every chunk.
     """
     inputs = get_manifest_input(wildcards)
     if is_studio(wildcards.dataset):
-        studio = get_studio(wildcards.dataset)
-        files = [*studio.calibration_files(), *studio.input_files()]
-        inputs.extend(str(p) for p in files if p.is_file())
+        inputs.extend(str(p) for p in get_studio(wildcards.dataset).calibration_files() if p.is_file())
     return inputs
+
+
+def get_check_params(wildcards):
+    """Params function: the hull keys the check uses (others must not rerun it and what follows)."""
+    hull = get_section(wildcards.dataset, "hull")
+    return json.dumps({k: hull.get(k) for k in ("bounds", "missing_silhouette")}, sort_keys=True)

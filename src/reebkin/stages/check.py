@@ -43,7 +43,7 @@ def run(args):
         raise ReebkinError("reebkin check: no directory; give the studio's directory, e.g. reebkin check DIR")
     args.directory = directory
     bounds = args.hull.get("bounds")
-    empty_is_error = args.hull.get("missing_silhouette", "error") == "error"
+    empty_is_error = (args.hull.get("missing_silhouette") or "error") == "error"
     problems = check_studio(directory, manifest=args.studio_manifest, frames=args.frames, bounds=bounds,
                             empty_is_error=empty_is_error)
     errors = [p for p in problems if p.severity == "error"]

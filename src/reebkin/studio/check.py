@@ -22,6 +22,8 @@ What is checked:
 
 import json
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +32,7 @@ from ..camera import Camera
 from ..errors import ReebkinError
 from .axes import UP_AXES
 from .camera_checks import check_camera, check_camera_sets, check_views
-from .file_checks import check_mask, check_mesh, check_video, check_volume
+from .file_checks import check_mask, check_mask_areas, check_mesh, check_video, check_volume
 from .manifest import INPUT_FORMS, MANIFEST_NAMES, load_studio
 from .problem import Problem
 
@@ -43,6 +45,9 @@ MANIFEST_KEYS = ("name", "fps", "frames", "cameras", "up", "unit", "calibration"
 LEGACY_KEYS = ("source", "seed")
 # Missing frames listed by number in a message before "...".
 LISTED_FRAMES = 6
+# Threads decoding masks (cv2 releases the GIL), and how many images are decoded ahead at most.
+DECODE_THREADS = min(4, os.cpu_count() or 1)
+DECODE_WINDOW = 16
 
 _error, _warning = Problem.error, Problem.warning
 
@@ -318,22 +323,41 @@ def _size_problem(path, camera, frame, image, cam, what="image"):
                    f"{cam.width}x{cam.height}", f"fix the {what}s or the calibration")]
 
 
+_MISSING = object()
+
+
+def _decoded(paths, flag):
+    """The images of `paths` in order (``_MISSING`` for a missing file, None for an unreadable one).
+
+    OpenCV decodes outside the GIL, so a few threads decode a camera's PNGs side by side; a bounded
+    window of them is in memory at a time.
+    """
+    import cv2
+
+    def read(path):
+        return cv2.imread(str(path), flag) if path.is_file() else _MISSING
+
+    with ThreadPoolExecutor(max_workers=DECODE_THREADS) as pool:
+        for start in range(0, len(paths), DECODE_WINDOW):
+            yield from pool.map(read, paths[start:start + DECODE_WINDOW])
+
+
 def _check_per_camera_frames(studio, frames, by_id, empty_is_error):
     """Missing, unreadable and mis-sized masks or images of every camera; empty and all-white masks."""
     import cv2
 
     masks = studio.input_form == "silhouettes"
     kind = "silhouette" if masks else "image"
-    problems, empty = [], {}
+    flag = cv2.IMREAD_UNCHANGED if masks else cv2.IMREAD_COLOR
+    problems, empty, areas, files = [], {}, {}, {}
     for cid in studio.cameras:
         cam = by_id.get(cid)
         missing, sized = [], False
-        for frame in frames:
-            path = studio.input_path(camera=cid, frame=frame)
-            if not path.is_file():
+        paths = [studio.input_path(camera=cid, frame=frame) for frame in frames]
+        for frame, path, image in zip(frames, paths, _decoded(paths, flag)):
+            if image is _MISSING:
                 missing.append((frame, path))
                 continue
-            image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED if masks else cv2.IMREAD_COLOR)
             if image is None:
                 problems.append(_error(path, cid, frame, "cannot be read as an image (truncated, or not an image)",
                                        "re-export it as PNG"))
@@ -343,7 +367,10 @@ def _check_per_camera_frames(studio, frames, by_id, empty_is_error):
             sized = sized or bool(found)
             if masks:
                 found += check_mask(image, camera=cid, frame=frame, file=path, empty_is_error=empty_is_error)
-                empty.setdefault(frame, []).append(not image.any())
+                area = int(np.count_nonzero(image.max(axis=2) if image.ndim == 3 else image))
+                empty.setdefault(frame, []).append(area == 0)
+                if area:
+                    areas[(cid, frame)], files[(cid, frame)] = area, str(path)
             problems += found
         if missing:
             numbers = [f for f, _ in missing]
@@ -351,6 +378,7 @@ def _check_per_camera_frames(studio, frames, by_id, empty_is_error):
                                    f"{len(missing)} of {len(frames)} listed frames have no {kind} file "
                                    f"(frames {_frames_text(numbers)})",
                                    f"add the files or remove those frames from 'frames' in {studio.manifest.name}"))
+    problems += check_mask_areas(areas, files=files)
     for frame, flags in empty.items():
         if len(flags) == len(studio.cameras) and all(flags):
             problems.append(_error(studio.manifest, None, frame, "every camera's mask is empty",

@@ -6,10 +6,16 @@ import numpy as np
 
 from .problem import Problem
 
-__all__ = ["check_mask", "check_video", "check_volume", "check_mesh", "ALL_WHITE_SHARE"]
+__all__ = ["check_mask", "check_mask_areas", "check_video", "check_volume", "check_mesh", "ALL_WHITE_SHARE",
+           "AREA_OUTLIER_RATIO", "AREA_MIN_CAMERAS"]
 
 # A mask with at least this share of its pixels set is "all white": it constrains nothing.
 ALL_WHITE_SHARE = 0.99
+# A mask whose area, relative to its camera's usual area, is this many times smaller or larger than
+# the other cameras' in the same frame disagrees with them (a bad segmentation, not the motion).
+AREA_OUTLIER_RATIO = 2.0
+# Fewer cameras than this give no reliable consensus for a frame.
+AREA_MIN_CAMERAS = 4
 
 _error, _warning = Problem.error, Problem.warning
 
@@ -57,6 +63,55 @@ def check_mask(mask, *, camera, frame, file, width=None, height=None, empty_is_e
         problems.append(_warning(file, camera, frame, "the mask is all white (the subject fills the view, "
                                  "or the mask is inverted)", "it constrains nothing: check it"))
     return problems
+
+
+def check_mask_areas(areas, *, files=None):
+    """Warnings for masks whose area disagrees with the other cameras' in the same frame.
+
+    Parameters
+    ----------
+    areas : mapping of (camera, frame) to int
+        Silhouette pixels of each non-empty mask.
+    files : mapping of (camera, frame) to str, optional
+        The mask files, named in the warnings.
+
+    Returns
+    -------
+    problems : list of Problem
+        A warning per outlying mask, in camera then frame order.
+
+    Notes
+    -----
+    Each camera's areas are divided by their median over the frames (a camera near the subject sees
+    it larger); in each frame the median of those ratios over the cameras is the consensus, and a
+    mask whose ratio differs from it by more than ``AREA_OUTLIER_RATIO`` times is an outlier. The
+    subject's motion changes every camera's area together, so it does not move the ratios apart.
+
+    Examples
+    --------
+    >>> areas = {(c, f): 100 for c in "abcde" for f in range(4)}
+    >>> areas[("c", 2)] = 30
+    >>> [(p.camera, p.frame) for p in check_mask_areas(areas)]
+    [('c', 2)]
+    """
+    files = files or {}
+    cameras = sorted({c for c, _ in areas})
+    frames = sorted({f for _, f in areas})
+    usual = {c: float(np.median([a for (cc, _), a in areas.items() if cc == c])) for c in cameras}
+    problems = []
+    for frame in frames:
+        ratios = {c: areas[(c, frame)] / usual[c] for c in cameras if (c, frame) in areas and usual[c] > 0}
+        if len(ratios) < AREA_MIN_CAMERAS:
+            continue
+        consensus = float(np.median(list(ratios.values())))
+        for c, r in ratios.items():
+            if r > 0 and consensus > 0 and max(r / consensus, consensus / r) > AREA_OUTLIER_RATIO:
+                what = "smaller" if r < consensus else "larger"
+                problems.append(_warning(files.get((c, frame), ""), c, frame,
+                                         f"the mask is {max(r / consensus, consensus / r):.1f} times {what} than "
+                                         "the other cameras' masks of this frame suggest",
+                                         "check it (hull.max_rejections tolerates a bad mask)"))
+    return sorted(problems, key=lambda p: (p.camera, p.frame))
 
 
 def check_video(path, *, camera, frames, first_frame=0, width=None, height=None):
