@@ -59,7 +59,8 @@ def test_shipped_config_plans_its_own_datasets_and_method(tmp_path, name):
     (tmp_path / "config" / name).write_text(yaml.safe_dump(own, sort_keys=False))
     args = () if name == "config.yaml" else ("--configfile", f"config/{name}")
     config, synth = _planned(_dry_run(tmp_path, *args))
-    assert list(config["datasets"]) == list(own["datasets"])
+    # (results/tables/config.yaml sorts the keys.)
+    assert sorted(config["datasets"]) == sorted(own["datasets"])
     first = next(iter(own["datasets"]))
     synthetic = {d for d, s in own["datasets"].items() if s.get("kind", "deepmimic") != "studio"}
     # Every synthesised dataset is one of the file's own, or a sweep point of its first.
