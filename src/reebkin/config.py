@@ -160,7 +160,7 @@ def check_config(config):
     Returns
     -------
     dict
-        ``seed``, ``datasets`` (as given), ``sweeps`` and every section with all its keys.
+        ``seed``, ``datasets``, ``sweeps`` and every section, each with all its keys.
 
     Raises
     ------
@@ -202,7 +202,7 @@ def check_config(config):
 
 
 def check_dataset(name, source):
-    """One entry of ``datasets:`` checked (its name, keys, values and needed path); returned as given.
+    """One entry of ``datasets:`` checked (its name, keys, values and needed path), with every key.
 
     Examples
     --------
@@ -226,7 +226,7 @@ def check_dataset(name, source):
     if params.kind in needs and not params.path:
         raise ReebkinError(f"config key 'datasets.{name}.path': kind '{params.kind}' needs "
                            f"{needs[params.kind]}")
-    return dict(source)
+    return {f.name: getattr(params, f.name) for f in dataclasses.fields(params)}
 
 
 def _check_sweeps(sweeps):
