@@ -57,3 +57,26 @@ def test_stream_without_isatty_is_not_a_terminal(caplog):
     stream = Closed()
     _run(stream, [1], caplog)
     assert stream.getvalue() == ""
+
+
+def test_other_modules_log_lines_erase_the_live_line_first():
+    stream = _Terminal()
+    handler = logging.StreamHandler(stream)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    root = logging.getLogger()
+    root.addHandler(handler)
+    old = root.level
+    root.setLevel(logging.INFO)
+    try:
+        progress = FrameProgress("mesh", 2, logger=logging.getLogger("test_progress"), stream=stream)
+        progress.frame(0, "%d vertices", 5)
+        logging.getLogger("test_progress.other").info("a library line")
+        progress.frame(1, "%d vertices", 6)
+        progress.done("done")
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(old)
+    text = stream.getvalue()
+    assert "s left\r\033[Ka library line\n" in text
+    # The filter is gone with the job: a later line is written as is.
+    assert not handler.filters

@@ -50,8 +50,14 @@ class FrameProgress:
         self._log = logger
         self._stream = sys.stderr if stream is None else stream
         self._live = _is_terminal(self._stream)
+        self._shown = False
         self._start = time.perf_counter()
         self._last = self._start
+        # Any module's log line (a stage's library logs too) first erases the status line.
+        self._filter = _ClearFirst(self)
+        self._handlers = list(logging.getLogger().handlers) if self._live else []
+        for handler in self._handlers:
+            handler.addFilter(self._filter)
 
     def frame(self, frame, message, *args):
         """Report one finished frame: `message % args` says what it gave."""
@@ -67,18 +73,35 @@ class FrameProgress:
             self._stream.write(f"{self.stage}: frame {self.count}/{self.total}, {per:.2f} s per frame, "
                                f"{left:.0f} s left")
             self._stream.flush()
+            self._shown = True
 
     def done(self, message, *args):
         """The job's summary line: frames, time, and `message % args`."""
         self._clear()
+        for handler in self._handlers:
+            handler.removeFilter(self._filter)
+        self._handlers = []
         seconds = time.perf_counter() - self._start
         self._log.info("%s: %d/%d frames in %.1f s (%.3f s per frame); " + message, self.stage,
                        self.count, self.total, seconds, seconds / max(self.count, 1), *args)
 
     def _clear(self):
-        if self._live:
+        if self._shown:
             self._stream.write(_CLEAR)
             self._stream.flush()
+            self._shown = False
+
+
+class _ClearFirst(logging.Filter):
+    """Handler filter: erase the live status line before the record is written."""
+
+    def __init__(self, progress):
+        super().__init__()
+        self._progress = progress
+
+    def filter(self, record):
+        self._progress._clear()
+        return True
 
 
 def _is_terminal(stream):
