@@ -19,6 +19,7 @@ from ..atomic import atomic_path, write_json
 from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
 from ..params import from_mapping
+from ..progress import FrameProgress
 
 __all__ = ["add_arguments", "run", "METHODS", "write_joints"]
 
