@@ -2,11 +2,12 @@
 
 import argparse
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from reebkin.errors import ReebkinError
-from reebkin.stages.gather import run, stack_tables, sweep_table, timing_table
+from reebkin.stages.gather import dropped_table, run, stack_tables, sweep_table, timing_table
 
 BENCH_HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
 
@@ -70,3 +71,34 @@ def test_index_lists_files_and_refuses_missing_ones(tmp_path):
     assert pd.read_csv(out, sep="\t")["bytes"].tolist() == [3]
     with pytest.raises(ReebkinError, match="b.png does not exist"):
         run(argparse.Namespace(kind="index", inputs=[str(tmp_path / "b.png")], output=str(out)))
+
+
+def _hull_chunk(tmp_path, name, drops):
+    """A hull chunk manifest whose frames dropped the cameras `drops` {frame: (ids...)}."""
+    from reebkin.hull import VisualHull, save_hull
+
+    lines = ["frame\tkind\tpath\tbytes"]
+    for frame, cams in drops.items():
+        path = tmp_path / name / f"{frame:06d}.hull.npz"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_hull(path, VisualHull(np.ones((3, 3, 3), bool), np.zeros(3), 0.02, dropped=tuple(cams),
+                                   dropped_share=tuple(0.9 for _ in cams)))
+        lines.append(f"{frame}\toutput\t{path}\t{path.stat().st_size}")
+    manifest = tmp_path / f"{name}.{min(drops)}.hull.tsv"
+    manifest.write_text("\n".join(lines) + "\n")
+    return str(manifest)
+
+
+def test_dropped_cameras_counted_per_dataset(tmp_path):
+    a1 = _hull_chunk(tmp_path, "a", {0: (), 1: ("c03",), 2: ()})
+    a2 = _hull_chunk(tmp_path, "a", {3: ("c01", "c07"), 4: ()})
+    b = _hull_chunk(tmp_path, "b", {0: (), 1: ()})
+    table = dropped_table([a1, a2, b], ["a", "a", "b"]).set_index("dataset")
+    assert table.loc["a", "frames"] == 5 and table.loc["a", "frames_with_drops"] == 2
+    assert table.loc["a", "cameras_dropped"] == 3 and table.loc["a", "drops"] == "1:c03 3:c01 3:c07"
+    assert table.loc["b", "cameras_dropped"] == 0 and table.loc["b", "drops"] == ""
+    out = tmp_path / "dropped.tsv"
+    run(argparse.Namespace(kind="dropped", inputs=[a1, b], labels=["a", "b"], output=str(out)))
+    assert pd.read_csv(out, sep="\t", keep_default_na=False)["drops"].tolist() == ["1:c03", ""]
+    with pytest.raises(ReebkinError, match="one label per input"):
+        dropped_table([a1], [])

@@ -213,3 +213,27 @@ def test_removed_shares(kept, removed, expected):
 ])
 def test_most_inconsistent(kept, removed, expected):
     assert most_inconsistent(kept, np.array(removed, np.int64), threshold=0.5)[0] == expected
+
+
+def test_cli_hull_records_the_dropped_camera(tmp_path, sphere_studio, caplog):
+    import json
+
+    from reebkin.camera import save_calibration
+    from reebkin.cli import main
+
+    cams, masks = sphere_studio
+    save_calibration(tmp_path / "ds" / "calibration.json", cams)
+    for frame in (0, 1):
+        for cam in cams:
+            path = tmp_path / "sil" / cam.id / f"{frame:06d}.png"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            cv2.imwrite(str(path), _shifted(masks[cam.id]) if (frame, cam.id) == (1, BAD) else masks[cam.id])
+    out = str(tmp_path / "hull" / "{frame}.hull.npz")
+    with caplog.at_level(logging.WARNING):
+        assert main(["hull", "--dataset", str(tmp_path / "ds"), "--silhouettes",
+                     str(tmp_path / "sil" / "{camera}" / "{frame}.png"), "--frames", "0-1",
+                     "--params", json.dumps({"voxel_mm": 20.0, "bounds": list(BOUNDS)}), "--output", out]) == 0
+    assert load_dropped(out.format(frame="000000")) == ((), ())
+    assert load_dropped(out.format(frame="000001"))[0] == (BAD,)
+    assert any("frame 1" in r.getMessage() and BAD in r.getMessage() for r in caplog.records
+               if r.levelno == logging.WARNING)
