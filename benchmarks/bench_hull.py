@@ -7,7 +7,10 @@ whose silhouettes are splatted from a dense volume sampling. Two tables:
 1. per-frame ``HullCarver.carve`` time at the default parameters
    (17 mm voxels, the studio's common view as bounds), over several poses;
 2. octree against dense carving of the same 256^3 grid around the person,
-   checking that both occupancies are identical.
+   checking that both occupancies are identical;
+3. the cost of the per-frame consistency check (``inconsistent_camera: drop``,
+   the default) against plain carving (``keep``), same frames, same run, and
+   with one camera's mask shifted (a drop and a second pass).
 
 Usage: ``python benchmarks/bench_hull.py [--frames 5] [--repeats 3]``.
 Writes ``benchmarks/out/bench_hull.csv``.
@@ -112,6 +115,25 @@ def main():
     print("|---:|---:|---:|---:|")
     print(f"| {args.frames} | {np.median(frame_times):.4f} | {np.max(frame_times):.4f} | "
           f"{int(np.median(frame_voxels))} |\n")
+
+    print("## Consistency check against plain carving (same frames, CPU s per frame, median)\n")
+    print("| masks | keep (plain) | drop (checked) | drop / keep | cameras dropped |")
+    print("|---|---:|---:|---:|---:|")
+    plain = HullCarver(cameras, params=HullParams(inconsistent_camera="keep"))
+    shifted = [dict(m, **{cameras[3].id: np.roll(m[cameras[3].id], 40, axis=1)}) for m in all_masks]
+    for label, frames in (("exact", all_masks), ("one shifted 40 px", shifted)):
+        keep_s, drop_s, n_dropped = [], [], 0
+        for i, masks in enumerate(frames):
+            (_, cpu_keep), _ = median_time(lambda: plain.carve(masks, frame=i), args.repeats)
+            (_, cpu_drop), hull = median_time(lambda: carver.carve(masks, frame=i), args.repeats)
+            keep_s.append(cpu_keep)
+            drop_s.append(cpu_drop)
+            n_dropped += len(hull.dropped)
+            rows.append(("consistency", f"{label} frame {i}", "keep", carver.shape, cpu_keep, 0))
+            rows.append(("consistency", f"{label} frame {i}", "drop", carver.shape, cpu_drop, len(hull.dropped)))
+        print(f"| {label} | {np.median(keep_s):.4f} | {np.median(drop_s):.4f} | "
+              f"{np.median(drop_s) / np.median(keep_s):.2f} | {n_dropped} in {len(frames)} frames |")
+    print()
 
     # Same 256^3 grid for both methods: 2.4 m cube around the mid-walk pose (9.4 mm voxels).
     lo = np.array([-1.2, -0.2, -1.2])
