@@ -3,7 +3,9 @@
 A synthetic walk (DeepMimic, 15 cameras, ``reebkin synth``) is turned into
 studio directories whose ready-made silhouettes are the exact masks, degraded:
 
-* ``noise``: salt-and-pepper (each pixel flipped with probability p) and
+* ``noise``: salt-and-pepper (each pixel of the silhouette's bounding box,
+  widened by 10 px, flipped with probability p: noise over the whole image
+  only slows the octree, which cannot decide the cells it speckles) and
   boundary erosion (a disc of r pixels), every camera and frame;
 * ``wrong``: one random camera per frame gets a wrong mask, another frame's
   (12 frames away) on even frames, its own shifted by 30 px on odd ones;
@@ -44,15 +46,16 @@ ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 OUT = Path(__file__).parent / "out"
 SEED = 0
-SALT_PEPPER = (0.005, 0.02)
+SALT_PEPPER = (0.02, 0.05)
+NOISE_MARGIN_PX = 10
 EROSION_PX = (1, 2)
 CAMERAS = (15, 12, 8, 4)
 SHIFT_PX = 30
 OTHER_FRAME = 12
-# (condition, policies): "keep" only where the detector can change the result; with
-# clean masks a run that drops nothing carves the same hulls as with "keep".
-CONDITIONS = ([(f"cams{n}", ("drop", "keep") if n in (15, 4) else ("drop",)) for n in CAMERAS]
-              + [(f"saltpepper{p}", ("drop", "keep") if p == SALT_PEPPER[-1] else ("drop",)) for p in SALT_PEPPER]
+# (condition, policies): "keep" only where the detector changes the result: a run that
+# drops nothing carves the same hulls as with "keep" (its drop count says so).
+CONDITIONS = ([(f"cams{n}", ("drop",)) for n in CAMERAS]
+              + [(f"saltpepper{p}", ("drop",)) for p in SALT_PEPPER]
               + [(f"erode{r}", ("drop",)) for r in EROSION_PX]
               + [("wrong", ("drop", "keep"))])
 
@@ -69,8 +72,13 @@ def degrade(condition, masks, frames, cameras, rng):
     if condition.startswith("saltpepper"):
         p = float(condition[len("saltpepper"):])
         for key, m in masks.items():
-            flip = rng.random(m.shape) < p
-            out[key] = np.where(flip, 255 - m, m).astype(np.uint8)
+            x, y, w, h = cv2.boundingRect(m)
+            box = (slice(max(y - NOISE_MARGIN_PX, 0), y + h + NOISE_MARGIN_PX),
+                   slice(max(x - NOISE_MARGIN_PX, 0), x + w + NOISE_MARGIN_PX))
+            noisy = m.copy()
+            flip = rng.random(noisy[box].shape) < p
+            noisy[box] = np.where(flip, 255 - noisy[box], noisy[box])
+            out[key] = noisy
     elif condition.startswith("erode"):
         r = int(condition[len("erode"):])
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
@@ -191,6 +199,7 @@ def plot(path, rows):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=24, help="frames of the walk")
+    parser.add_argument("--conditions", help="comma-separated subset of the conditions, e.g. cams15,wrong")
     parser.add_argument("--dataset", type=Path, help="a synthesised dataset directory to reuse")
     parser.add_argument("--cores", type=int, default=2)
     parser.add_argument("--keep-scratch", action="store_true", help="leave the scratch directory")
@@ -206,11 +215,13 @@ def main():
     frames = json.loads((dataset / "dataset.json").read_text())["frames"][:args.frames]
     rng = np.random.default_rng(SEED)
     wrong = {}
-    for condition, _ in CONDITIONS:
+    chosen = [c for c, _ in CONDITIONS if not args.conditions or c in args.conditions.split(",")]
+    conditions = [(c, p) for c, p in CONDITIONS if c in chosen]
+    for condition, _ in conditions:
         wrong[condition] = make_studio(dataset, scratch / "studios" / condition, condition, frames, rng)
     rows = []
     for policy in ("drop", "keep"):
-        names = [c for c, policies in CONDITIONS if policy in policies]
+        names = [c for c, policies in conditions if policy in policies]
         log.info("running %s on %s", policy, names)
         work = run_workflow(scratch, names, policy, args.cores)
         for name in names:

@@ -32,8 +32,9 @@ the hull of the other cameras (cells wholly rejected by exactly ``k + 1``
 cameras are decided whole, like full cells, so a frame costs one pass). A
 camera whose share of that hull exceeds the frame's median share by more than
 ``INCONSISTENT_SHARE`` (:mod:`reebkin.hull.consistency`) is dropped for the
-frame with a warning and the frame is carved again to test the rest; a drop that would leave fewer
-than ``min_cameras`` cameras fails. ``VisualHull.dropped`` records the drops.
+frame with a warning, and the frame is carved again to test the rest; a drop
+that would leave fewer than ``min_cameras`` cameras fails. The hull's
+``dropped`` records the drops.
 
 The output occupancy is cropped to the occupied voxels plus one empty voxel
 on every side, so that a marching-cubes surface of it is closed; ``origin``
@@ -61,7 +62,6 @@ log = logging.getLogger(__name__)
 METHODS = ("octree", "dense")
 POLICIES = ("error", "skip_camera")
 INCONSISTENT_POLICIES = ("drop", "keep")
-
 
 # Lattice step (m) of the common-view search, and its margin in steps.
 COMMON_VIEW_STEP = 0.1
@@ -343,7 +343,7 @@ class HullCarver:
         dropped, shares_dropped = [], []
         if self.params.inconsistent_camera == "drop":
             while True:
-                occupancy, offset, removed = self._carve_counted(views, k, method, counted=True)
+                occupancy, offset, removed = self._carve_views(views, k, method, counted=True)
                 worst, share = most_inconsistent(int(np.count_nonzero(occupancy)), removed)
                 if worst < 0:
                     break
@@ -361,17 +361,17 @@ class HullCarver:
                 dropped.append(cam.id)
                 shares_dropped.append(share)
         else:
-            occupancy, offset, removed = self._carve_counted(views, k, method, counted=False)
+            occupancy, offset, removed = self._carve_views(views, k, method, counted=False)
         if not occupancy.any():
             if self.params.inconsistent_camera == "keep":
-                _, _, removed = self._carve_counted(views, k, method, counted=True)
+                _, _, removed = self._carve_views(views, k, method, counted=True)
             raise ReebkinError(f"{where}: the visual hull is empty (no voxel inside {len(views) - k} of "
                                f"{len(views)} silhouettes); "
                                + blame_empty_hull([v[0].id for v in views], removed))
         hull = self._crop(occupancy, offset)
         return dataclasses.replace(hull, dropped=tuple(dropped), dropped_share=tuple(shares_dropped))
 
-    def _carve_counted(self, views, k, method, *, counted):
+    def _carve_views(self, views, k, method, *, counted):
         """(occupancy, voxel offset, voxels each view alone removes) by `method`; counts 0 unless `counted`."""
         if method == "octree":
             return self._carve_octree(views, k, counted=counted)
@@ -454,7 +454,7 @@ class HullCarver:
     def _classify_cells(self, views, cells, size, k, *, counted=False):
         """Per cell of `size` voxels: -1 empty, 1 full, 0 to split, and 2 (only when `counted`)
         wholly rejected by exactly ``k + 1`` views; and which views wholly reject each cell,
-        (n_views, m) bool."""
+        (n_views, m) bool when `counted` (else (0, m))."""
         n = len(views)
         limit = k + 1 if counted else k
         # Corners first, cells second: reductions over the 8 corners then run
@@ -466,7 +466,7 @@ class HullCarver:
         alive = np.arange(len(cells))
         n_out = np.zeros(len(cells), np.int64)
         n_in = np.zeros(len(cells), np.int64)
-        rejected_by = np.zeros((n, len(cells)), bool)
+        rejected_by = np.zeros((n if counted else 0, len(cells)), bool)
         for j, (cam, integral, _) in enumerate(views):
             m = len(alive)
             if m == 0:
@@ -494,7 +494,8 @@ class HullCarver:
             inside = within & (count == (a1 - a0) * (b1 - b0))
             n_out[alive[outside]] += 1
             n_in[alive[inside]] += 1
-            rejected_by[j, alive[outside]] = True
+            if counted:
+                rejected_by[j, alive[outside]] = True
             alive = alive[n_out[alive] <= limit]
         status = np.zeros(len(cells), np.int8)
         status[n_out > limit] = -1
