@@ -46,7 +46,7 @@ def _read_masks(pattern, cameras, frame, policy):
 
 
 def run(args):
-    """Carve each frame and write its hull .npz (with the cameras dropped from it, if any)."""
+    """Carve each frame and write its hull .npz."""
     params = from_mapping(HullParams, args.params, where="config key 'hull'")
     cameras = load_calibration(args.dataset / "calibration.json")
     carver = HullCarver(cameras, params=params)
