@@ -74,7 +74,7 @@ def _cropped(occupancy, origin, voxel_size):
 
 
 def run(args):
-    """Carve (or read, or voxelise) each frame and write its hull .npz (with the cameras dropped, if any)."""
+    """Carve (or read, or voxelise) each frame and write its hull .npz."""
     params = from_mapping(HullParams, args.params, where="config key 'hull'")
     studio = studio_of(args)
     if studio.input_form in ("volumes", "meshes"):
