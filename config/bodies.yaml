@@ -113,9 +113,3 @@ datasets:
     unit_scale: 0.056444
     fps: 30
     body: long_hair
-
-integrate:
-  method: chains
-
-peer:
-  budget: 23

@@ -47,9 +47,3 @@ datasets:
     fps: 30
     max_frames: 40
     body: long_hair
-
-integrate:
-  method: chains
-
-peer:
-  budget: 23

@@ -95,9 +95,3 @@ datasets:
 synth:
   width: 400
   height: 300
-
-integrate:
-  method: chains
-
-peer:
-  budget: 23
