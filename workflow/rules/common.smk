@@ -288,7 +288,7 @@ JOB_SIZES = {
     # frames, 15 cameras, 17 mm voxels; CPU s per frame, peak RSS): synth 1.2 s, 667 MB;
     # silhouettes 0.025 s per camera; hull 0.17 s, 87 MB; mesh 0.30 s, 260 MB; reeb 0.43 s,
     # 88 MB; select 0.02 s; fit 0.08 s; cluster 0.05 s; integrate 0.30 s, 128 MB; segments 0.18 s;
-    # baseline 0.27 s, 210 MB; evaluate 0.04 s, 185 MB; figures 1.4 s (tiny run), a picture 1.9 s.
+    # baseline 0.27 s, 210 MB; evaluate 0.04 s, 185 MB; figures 0.15 s, 250 MB; a picture 1.9 s.
     "synth": (800, 2.0, 20.0, 1.5),
     "silhouettes": (250, 0.1, 10.0, 0.05),
     "hull": (300, 0.5, 10.0, 0.3),
@@ -302,7 +302,7 @@ JOB_SIZES = {
     "baseline": (500, 2.0, 10.0, 0.5),
     "baseline_budget": (400, 1.0, 10.0, 0.1),
     "evaluate": (400, 1.0, 10.0, 0.1),
-    "figures": (600, 2.0, 20.0, 2.0),
+    "figures": (600, 2.0, 20.0, 0.5),
     "picture": (400, 0.0, 10.0, 0.0),
     "gather": (200, 0.0, 10.0, 0.0),
 }
