@@ -24,8 +24,8 @@ SLURM_ARGS = ["--workflow-profile", str(PROFILE), "--slurm-status-command", "squ
               "--slurm-init-seconds-before-status-checks", "5", "--latency-wait", "10"]
 # "... submitted with SLURM jobid 12 (log: .../slurm_logs/rule_synth/..." or ".../group_frames_.../".
 # The profile's largest bundle of independent jobs (group-components) asks for this many cores.
-BUNDLE_CORES = max(int(item.split("=")[1]) for item in
-                   yaml.safe_load((PROFILE / "config.yaml").read_text())["group-components"])
+BUNDLE_CORES = max([int(item.split("=")[1]) for item in
+                    yaml.safe_load((PROFILE / "config.yaml").read_text()).get("group-components", [])] + [1])
 _SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: .*?/slurm_logs/(rule|group)_(\w+)/")
 # What the two runs write that must agree byte for byte: every table, structure and BVH file
 # (timing.tsv and the benchmark files are the runs' own wall times).

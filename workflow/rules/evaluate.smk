@@ -69,8 +69,6 @@ rule evaluate:
     resources:
         mem_mb=get_mem_mb("evaluate", "dataset"),
         runtime=get_runtime("evaluate", "dataset"),
-    group:
-        "evaluation"
     conda:
         "../envs/reebkin.yaml"
     benchmark:
@@ -127,8 +125,6 @@ rule picture:
     resources:
         mem_mb=get_mem_mb("picture", "frame"),
         runtime=get_runtime("picture", "frame"),
-    group:
-        "pictures"
     conda:
         "../envs/reebkin.yaml"
     wildcard_constraints:

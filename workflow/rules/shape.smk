@@ -13,8 +13,6 @@ rule silhouettes:
     resources:
         mem_mb=get_mem_mb("silhouettes", "dataset"),
         runtime=get_runtime("silhouettes", "dataset"),
-    group:
-        "cameras"
     conda:
         "../envs/reebkin.yaml"
     benchmark:

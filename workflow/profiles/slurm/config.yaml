@@ -14,15 +14,11 @@ show-failed-logs: true
 # A job killed for memory or time comes back once with twice the memory and wall time (the sizes
 # are functions of the attempt).
 retries: 1
-# One cluster job per group of jobs: a chunk's hull, mesh and Reeb graph one after the other
-# ("frames", each chunk of execution.frames_per_job frames), an interval's fit, clustering and
-# picture ("intervals"); and bundles of independent jobs side by side (two cameras' silhouettes,
-# two methods' evaluations, two Reeb graph pictures), a bundle of k asking for k cores.
-# SITE: with many cores per node, raise these (cameras=5 makes 3 jobs of 15 cameras).
-group-components:
-  - cameras=2
-  - evaluation=2
-  - pictures=2
+# One cluster job per chain of jobs: a chunk's hull, mesh and Reeb graph one after the other
+# ("frames", each chunk of execution.frames_per_job frames) and an interval's fit, clustering and
+# picture ("intervals"), each on one core. SITE: on nodes with many cores, independent jobs can
+# share a job too (--groups silhouettes=cameras --group-components cameras=5), a bundle of k
+# asking for k cores.
 default-resources:
   # SITE: the partition and account to charge; leave out what the site does not need.
   # slurm_partition: "<partition>"
