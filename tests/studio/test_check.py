@@ -138,7 +138,7 @@ YAML_CASES = [
     ("no calibration path", lambda r: _set_yaml(r, calibration={"format": "opencv"}), "error", "", None,
      "dataset.yaml", "'calibration' must be {format: ..., path: ...}"),
     ("bad pattern field", lambda r: _set_yaml(r, silhouettes="{cam}/{frame}.png"), "error", "", None,
-     "dataset.yaml", "is not a format pattern over {camera} and {frame}"),
+     "dataset.yaml", "'silhouettes' pattern '{cam}/{frame}.png'"),
     ("no input", lambda r: _set_yaml(r, silhouettes=None), "error", "", None, "dataset.yaml",
      "give exactly one input"),
     ("calibration missing", lambda r: (r / "calibration.json").unlink(), "error", "", None, "calibration.json",
