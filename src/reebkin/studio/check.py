@@ -32,7 +32,7 @@ from ..camera import Camera
 from ..errors import ReebkinError
 from .axes import UP_AXES
 from .camera_checks import check_camera, check_camera_sets, check_views
-from .file_checks import check_mask, check_mask_areas, check_mesh, check_video, check_volume
+from .file_checks import ALL_WHITE_SHARE, check_mask, check_mask_areas, check_mesh, check_video, check_volume
 from .manifest import INPUT_FORMS, MANIFEST_NAMES, load_studio
 from .problem import Problem
 
@@ -369,7 +369,8 @@ def _check_per_camera_frames(studio, frames, by_id, empty_is_error):
                 found += check_mask(image, camera=cid, frame=frame, file=path, empty_is_error=empty_is_error)
                 area = int(np.count_nonzero(image.max(axis=2) if image.ndim == 3 else image))
                 empty.setdefault(frame, []).append(area == 0)
-                if area:
+                # An all-white mask is reported as such, not again as an area outlier.
+                if 0 < area < ALL_WHITE_SHARE * image.shape[0] * image.shape[1]:
                     areas[(cid, frame)], files[(cid, frame)] = area, str(path)
             problems += found
         if missing:
