@@ -154,7 +154,7 @@ def collect(work, name, wrong):
     drops = []
     for manifest in sorted((work / "results" / "hull" / name).glob("*.hull.tsv")):
         for rec in pd.read_csv(manifest, sep="\t").to_dict("records"):
-            drops += [(int(rec["frame"]), cam) for cam in load_dropped(rec["path"])[0]]
+            drops += [(int(rec["frame"]), cam) for cam in load_dropped(work / rec["path"])[0]]
     row["cameras_dropped"] = len(drops)
     if wrong:
         row["wrong_dropped"] = len(set(drops) & set(wrong))
@@ -171,7 +171,7 @@ def plot(path, rows):
     import matplotlib.pyplot as plt
 
     df = pd.DataFrame(rows)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
     panels = [("mask noise", [c for c in df["condition"].unique() if c.startswith(("saltpepper", "erode"))]),
               ("one wrong mask per frame", ["cams15", "wrong"]),
               ("cameras", [f"cams{n}" for n in CAMERAS])]
