@@ -189,7 +189,7 @@ def plot(path, rows):
         ax.set_title(title)
         ax.set_ylabel("Edist (mm)")
         ax.grid(alpha=0.3, axis="y")
-    axes[0].legend(title="inconsistent_camera")
+    axes[1].legend(title="inconsistent_camera")
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
