@@ -236,7 +236,9 @@ def plot_overlay(path, cameras, masks, hulls, structures, *, frames, branches, d
     """
     cameras = list(cameras)
     colors = branch_colors(branches)
-    panels = _camera_panels(cameras, masks, structures, colors, _thickness(cameras)) if cameras else []
+    # Each frame cropped to its own box: the person as large as the panel allows.
+    panels = [_camera_panels(cameras, [m], [st], colors, _thickness(cameras)) if cameras else []
+              for m, st in zip(masks, structures)]
     n, ncol = len(frames), len(_VIEWS) + len(cameras)
     fig, axes = plt.subplots(max(n, 1), ncol, figsize=(2.6 * ncol, 3.0 * max(n, 1)), squeeze=False,
                              layout="constrained")
@@ -258,7 +260,7 @@ def plot_overlay(path, cameras, masks, hulls, structures, *, frames, branches, d
             ax.tick_params(labelsize=6)
         for c, cam in enumerate(cameras):
             ax = axes[row, len(_VIEWS) + c]
-            ax.imshow(panels[c][row], interpolation="antialiased")
+            ax.imshow(panels[row][c][0], interpolation="antialiased")
             ax.set_title(f"frame {frame}, camera {cam.id}", fontsize=8)
             ax.axis("off")
     with atomic_path(path) as tmp:
