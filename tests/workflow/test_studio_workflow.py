@@ -205,14 +205,31 @@ def gapped(ref, tmp_path_factory):
 
 
 def test_frame_gaps_work_end_to_end(gapped):
+    """A gap keeps the studio's numbers and changes nothing frame by frame.
+
+    The per-frame stages (hull, mesh, Reeb graph) of frames 0, 1, 2, 4, 5 equal those of the
+    same frames renumbered 0-4, and every frame is integrated and evaluated under its own
+    number. The joints themselves may differ: node velocities (Eq 10) are taken per frame
+    number, so the step across the gap counts as two frames, as it should.
+    """
     work_gap, work_flat, _, _ = gapped
+    keep = [0, 1, 2, 4, 5]
+    for i, f in enumerate(keep):
+        a = load_hull(work_gap / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz")
+        b = load_hull(work_flat / "results" / "hull" / STUDIO / f"{i:06d}.hull.npz")
+        assert np.array_equal(a.occupancy, b.occupancy) and np.allclose(a.origin, b.origin)
+        for kind in ("mesh/{}.mesh.ply", "reeb/{}.reeb.json"):
+            rel = kind.split("/")[0]
+            name = kind.split("/")[1]
+            assert ((work_gap / "results" / rel / STUDIO / name.format(f"{f:06d}")).read_bytes()
+                    == (work_flat / "results" / rel / STUDIO / name.format(f"{i:06d}")).read_bytes()), (kind, f)
     frames, edist = _edist(work_gap)
     flat_frames, flat_edist = _edist(work_flat)
-    assert frames.tolist() == [0, 1, 2, 4, 5] and flat_frames.tolist() == [0, 1, 2, 3, 4]
-    np.testing.assert_allclose(edist, flat_edist, atol=1e-6)
-    a, b = _joints(work_gap), _joints(work_flat)
-    assert sorted(a["frame"].unique()) == [0, 1, 2, 4, 5]
-    np.testing.assert_allclose(a[["x_mm", "y_mm", "z_mm"]], b[["x_mm", "y_mm", "z_mm"]], atol=1e-6)
+    assert frames.tolist() == keep and flat_frames.tolist() == [0, 1, 2, 3, 4]
+    assert np.isfinite(edist).all() and np.isfinite(flat_edist).all()
+    joints = _joints(work_gap)
+    assert sorted(joints["frame"].unique()) == keep
+    assert np.isfinite(joints[["x_mm", "y_mm", "z_mm"]].to_numpy()).all()
 
 
 def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(gapped, tmp_path):
