@@ -6,6 +6,7 @@ studios in other layouts and world frames (``_studios``); running them must repr
 reference once the axes are converted back (round trips).
 """
 
+import json
 import os
 import signal
 import subprocess
@@ -218,11 +219,13 @@ def test_frame_gaps_work_end_to_end(gapped):
         a = load_hull(work_gap / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz")
         b = load_hull(work_flat / "results" / "hull" / STUDIO / f"{i:06d}.hull.npz")
         assert np.array_equal(a.occupancy, b.occupancy) and np.allclose(a.origin, b.origin)
-        for kind in ("mesh/{}.mesh.ply", "reeb/{}.reeb.json"):
-            rel = kind.split("/")[0]
-            name = kind.split("/")[1]
-            assert ((work_gap / "results" / rel / STUDIO / name.format(f"{f:06d}")).read_bytes()
-                    == (work_flat / "results" / rel / STUDIO / name.format(f"{i:06d}")).read_bytes()), (kind, f)
+        mesh = f"results/mesh/{STUDIO}/{{:06d}}.mesh.ply"
+        assert (work_gap / mesh.format(f)).read_bytes() == (work_flat / mesh.format(i)).read_bytes(), f
+        # A Reeb graph file records its frame number; everything else must agree.
+        graph = f"results/reeb/{STUDIO}/{{:06d}}.reeb.json"
+        a, b = (json.loads((w / graph.format(n)).read_text()) for w, n in ((work_gap, f), (work_flat, i)))
+        a.pop("frame", None), b.pop("frame", None)
+        assert a == b, f
     frames, edist = _edist(work_gap)
     flat_frames, flat_edist = _edist(work_flat)
     assert frames.tolist() == keep and flat_frames.tolist() == [0, 1, 2, 3, 4]
