@@ -60,6 +60,7 @@ rule evaluate:
     input:
         unpack(get_method_result),
         groundtruth=get_groundtruth_inputs,
+        dataset=get_manifest_input,
     output:
         frames="results/eval/{dataset}/{method}.frames.tsv",
         summary="results/eval/{dataset}/{method}.summary.tsv",
@@ -90,6 +91,7 @@ rule figures:
         structures=lambda wildcards: [get_method_result(wildcards, m)["structure"] for m in METHODS],
         hulls=get_stage_manifests("hull", "hull"),
         groundtruth=get_groundtruth_inputs,
+        dataset=get_manifest_input,
     output:
         edist=report("results/figures/{dataset}/edist.png", caption="../report/edist.rst", category="Evaluation", subcategory="{dataset}"),
         vdist=report("results/figures/{dataset}/vdist.png", caption="../report/vdist.rst", category="Evaluation", subcategory="{dataset}"),

@@ -5,6 +5,8 @@
 checkpoint select:
     input:
         graphs=get_stage_manifests("reeb", "reeb"),
+        # The frames (a params function) come from the dataset: a cluster job needs it as input.
+        dataset=get_manifest_input,
     output:
         qualify=report("results/select/{dataset}/qualify.tsv", caption="../report/qualify.rst", category="Initial models", subcategory="{dataset}"),
         intervals="results/select/{dataset}/intervals.tsv",
@@ -30,6 +32,8 @@ checkpoint select:
 rule fit:
     input:
         intervals="results/select/{dataset}/intervals.tsv",
+        # The frames (a params function) come from the dataset: a cluster job needs it as input.
+        dataset=get_manifest_input,
     output:
         "results/fit/{dataset}/{interval}.fit.npz",
     log:
