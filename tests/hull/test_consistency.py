@@ -223,6 +223,9 @@ def test_cli_hull_records_the_dropped_camera(tmp_path, sphere_studio, caplog):
 
     cams, masks = sphere_studio
     save_calibration(tmp_path / "ds" / "calibration.json", cams)
+    # A dataset directory of the legacy layout: its masks come from --silhouettes.
+    (tmp_path / "ds" / "dataset.json").write_text(json.dumps(
+        {"fps": 25, "frames": [0, 1], "cameras": [c.id for c in cams]}))
     for frame in (0, 1):
         for cam in cams:
             path = tmp_path / "sil" / cam.id / f"{frame:06d}.png"
