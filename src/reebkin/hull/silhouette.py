@@ -293,29 +293,11 @@ def read_image(path, *, what="image"):
 
 
 def read_camera_frames(dataset, camera, frames):
-    """Yield ``(frame, image)`` for every listed frame of one camera.
+    """:func:`reebkin.studio.inputs.read_camera_frames` for a studio or its directory.
 
-    Parameters
-    ----------
-    dataset : Studio, str or Path
-        A studio (see :mod:`reebkin.studio`) or its directory, with
-        ``videos`` or ``images`` input. Frame number ``n`` is the video's
-        frame index ``n - video_first_frame``; images are named by the
-        studio's pattern.
-    camera : str
-    frames : sequence of int
-        Frame numbers, increasing.
-
-    Yields
-    ------
-    frame : int
-    image : (h, w, 3) uint8
-        BGR.
-
-    Raises
-    ------
-    ReebkinError
-        When the source is missing or the video ends before a listed frame.
+    `dataset` is a :class:`~reebkin.studio.Studio` or a directory to load one
+    from; `camera` must be one of its cameras (else a one-line ``ReebkinError``).
+    The frames, images and errors are those of the studio reader.
     """
     from ..studio import Studio, load_studio
     from ..studio.inputs import read_camera_frames as read
