@@ -154,21 +154,6 @@ def _camera_list_problems(cameras, file):
     return problems
 
 
-def _camera_list_problems(cameras, file):
-    if not isinstance(cameras, list) or not cameras:
-        return [_error(file, None, None, f"'cameras' is {cameras!r:.40}",
-                       "make it a non-empty list of camera ids, e.g. [cam00, cam01]")]
-    problems, seen = [], set()
-    for cid in cameras:
-        if not isinstance(cid, (str, int)) or isinstance(cid, bool) or str(cid) == "" or "/" in str(cid):
-            problems.append(_error(file, None, None, f"camera id {cid!r} is not a plain name",
-                                   "use ids of letters, digits, '_' or '-'"))
-        elif str(cid) in seen:
-            problems.append(_error(file, cid, None, "listed more than once in 'cameras'", "list each camera once"))
-        seen.add(str(cid))
-    return problems
-
-
 # --------------------------------------------------------------------------- the whole studio
 
 
