@@ -23,8 +23,8 @@ import numpy as np
 from .atomic import write_json
 from .errors import ReebkinError
 
-__all__ = ["Camera", "project", "camera_center", "load_calibration", "save_calibration", "ROTATION_TOL",
-           "FOCAL_MIN"]
+__all__ = ["Camera", "project", "camera_center", "load_calibration", "save_calibration", "read_camera_entries",
+           "camera_from_entry", "ROTATION_TOL", "FOCAL_MIN"]
 
 # Largest entry of |R^T R - I| of a rotation (a sheared or scaled R has det 1 but fails this).
 ROTATION_TOL = 1e-6
@@ -144,26 +144,72 @@ def load_calibration(path):
         Naming the file and camera when a field is missing or malformed.
     """
     path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ReebkinError(f"{path}: calibration file not found; write one as described in camera.py")
-    except json.JSONDecodeError as exc:
-        raise ReebkinError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); fix the file")
-    entries = data.get("cameras") if isinstance(data, dict) else None
-    if not entries:
-        raise ReebkinError(f"{path}: no 'cameras' list; the file must be {{\"cameras\": [...]}}")
+    entries = read_camera_entries(path, missing="write one as described in camera.py")
     cameras, seen = [], set()
     for i, entry in enumerate(entries):
         cid = str(entry.get("id", f"#{i}"))
         if cid in seen:
             raise ReebkinError(f"{path}: camera id '{cid}' appears twice; make ids unique")
         seen.add(cid)
-        cameras.append(_camera_from_entry(path, cid, entry))
+        cameras.append(camera_from_entry(path, cid, entry))
     return tuple(cameras)
 
 
-def _camera_from_entry(path, cid, entry):
+def read_camera_entries(path, *, missing):
+    """The ``"cameras"`` list of a calibration JSON file, as parsed.
+
+    Parameters
+    ----------
+    path : Path
+    missing : str
+        The fix the error gives when the file does not exist.
+
+    Returns
+    -------
+    entries : list of dict
+
+    Raises
+    ------
+    ReebkinError
+        Naming the file when it is missing, not JSON, or has no non-empty ``cameras`` list.
+    """
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ReebkinError(f"{path}: calibration file not found; {missing}")
+    except json.JSONDecodeError as exc:
+        raise ReebkinError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); fix the file")
+    entries = data.get("cameras") if isinstance(data, dict) else None
+    if not isinstance(entries, list) or not entries:
+        raise ReebkinError(f"{path}: no 'cameras' list; the file must be {{\"cameras\": [...]}}")
+    if not all(isinstance(entry, dict) for entry in entries):
+        raise ReebkinError(f"{path}: every entry of 'cameras' must be an object; fix the file")
+    return entries
+
+
+def camera_from_entry(path, cid, entry):
+    """One camera from its calibration entry, checked.
+
+    Parameters
+    ----------
+    path : Path
+        The file the entry comes from (named in errors).
+    cid : str
+        The camera's id.
+    entry : dict
+        ``K`` (3, 3), ``dist`` (5,) (or (4,) or (0,), zero-padded), ``R`` (3, 3), ``t`` (3,) and
+        positive integers ``width`` and ``height``.
+
+    Returns
+    -------
+    camera : Camera
+
+    Raises
+    ------
+    ReebkinError
+        Naming the file and camera when a field is missing or malformed, R is not a rotation
+        (sheared, scaled or a reflection) or a focal length is not positive.
+    """
     shapes = {"K": (3, 3), "dist": (5,), "R": (3, 3), "t": (3,)}
     arrays = {}
     for key, shape in shapes.items():

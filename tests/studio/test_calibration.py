@@ -4,6 +4,7 @@ Each test writes a known rig (the synthetic studio's ring, re-expressed Z up in 
 one format and checks that the cameras read back project every point as the rig does.
 """
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -162,6 +163,29 @@ def test_panoptic(tmp_path):
     (tmp_path / "dataset.yaml").write_text(yaml.safe_dump(doc))
     with pytest.raises(ReebkinError, match="no camera named '00_07'"):
         load_cameras(load_studio(tmp_path))
+
+
+@pytest.mark.parametrize("fmt", ["panoptic", "opencv_yaml"])
+@pytest.mark.parametrize("bad, message", [
+    ({"R": [[1.0, 0.2, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, "sheared or scaled"),
+    ({"R": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]}, "a reflection"),
+    ({"K": [[0.0, 0.0, 40.0], [0.0, 100.0, 30.0], [0.0, 0.0, 1.0]]}, "focal lengths fx = 0"),
+])
+def test_every_format_checks_the_camera_alike(tmp_path, fmt, bad, message):
+    """A sheared R with det 1, a reflection and a zero focal length fail in each format as in JSON."""
+    _, own = _rig()
+    broken = dataclasses.replace(own[2], **{k: np.asarray(v) for k, v in bad.items()})
+    cams = [*own[:2], broken, *own[3:]]
+    if fmt == "panoptic":
+        entries = [{"name": c.id, "resolution": [c.width, c.height], "K": c.K.tolist(), "distCoef": c.dist.tolist(),
+                    "R": c.R.tolist(), "t": c.t.reshape(3, 1).tolist()} for c in cams]
+        (tmp_path / "calibration_take.json").write_text(json.dumps({"cameras": entries}))
+        studio = _manifest(tmp_path, {"format": "panoptic", "path": "calibration_take.json"})
+    else:
+        _write_fs(tmp_path / "cameras.yml", cams, per_camera=False, rvec=False)
+        studio = _manifest(tmp_path, {"format": "opencv", "path": "cameras.yml"})
+    with pytest.raises(ReebkinError, match=f"camera 'c02' .*{message}"):
+        load_cameras(studio)
 
 
 def test_image_size_comes_from_the_masks(tmp_path):

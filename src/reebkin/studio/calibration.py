@@ -32,20 +32,16 @@ in the studio's world axes and unit, converted by the studio's
     ``unit: 0.01`` and ``up: -y``.
 """
 
-import json
 import re
 from pathlib import Path
 
 import numpy as np
 
-from ..camera import Camera
+from ..camera import ROTATION_TOL, Camera, camera_from_entry, read_camera_entries
 from ..errors import ReebkinError
 
 __all__ = ["load_cameras", "read_pmatrix", "decompose_pmatrix", "read_opencv", "read_panoptic",
            "image_size"]
-
-# |det R| - 1 beyond this means the file's rotation is not one.
-ROTATION_TOLERANCE = 1e-6
 
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _NODES = {"K": ("K", "camera_matrix"), "dist": ("dist", "D", "distortion_coefficients"),
@@ -150,7 +146,7 @@ def decompose_pmatrix(P, *, camera, size):
     K, R = K * signs, signs[:, None] * R
     t = np.linalg.solve(K, P[:, 3])
     K = K / K[2, 2]
-    if abs(np.linalg.det(R) - 1.0) > ROTATION_TOLERANCE:
+    if abs(np.linalg.det(R) - 1.0) > ROTATION_TOL:
         raise ReebkinError(f"camera '{camera}': its projection matrix gives no proper rotation; check it")
     return Camera(camera, int(size[0]), int(size[1]), K, np.zeros(5), R, t)
 
@@ -236,15 +232,13 @@ def _fs_camera(studio, path, cid, node):
     t = _fs_array(path, cid, node, "t", 3)
     if t is None:
         raise ReebkinError(f"{path}: camera '{cid}' has no 't' (or 'T', 'tvec'); add its translation")
-    R = R.reshape(3, 3)
-    if abs(np.linalg.det(R) - 1.0) > ROTATION_TOLERANCE:
-        raise ReebkinError(f"{path}: camera '{cid}' R is not a rotation (det != 1); fix the calibration")
     width, height = _fs_node(node, "width"), _fs_node(node, "height")
     if width is not None and height is not None:
         size = (int(width.real()), int(height.real()))
     else:
         size = image_size(studio, cid)
-    return Camera(cid, size[0], size[1], K.reshape(3, 3), dist, R, t)
+    entry = {"K": K.reshape(3, 3), "dist": dist, "R": R.reshape(3, 3), "t": t, "width": size[0], "height": size[1]}
+    return camera_from_entry(path, cid, entry)
 
 
 def read_panoptic(path, cameras):
@@ -260,16 +254,8 @@ def read_panoptic(path, cameras):
     [1.0, 2.0, 300.0]
     """
     path = Path(path)
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ReebkinError(f"{path}: panoptic calibration not found; check 'calibration.path'")
-    except json.JSONDecodeError as exc:
-        raise ReebkinError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); fix the file")
-    entries = doc.get("cameras") if isinstance(doc, dict) else None
-    if not isinstance(entries, list):
-        raise ReebkinError(f"{path}: no 'cameras' list; is this a Panoptic calibration_*.json?")
-    by_name = {str(e.get("name")): e for e in entries if isinstance(e, dict)}
+    entries = read_camera_entries(path, missing="check 'calibration.path'")
+    by_name = {str(e.get("name")): e for e in entries}
     out = []
     for cid in cameras:
         e = by_name.get(cid)
@@ -277,18 +263,13 @@ def read_panoptic(path, cameras):
             raise ReebkinError(f"{path}: no camera named '{cid}' (of the manifest's 'cameras'); names "
                                f"look like {sorted(by_name)[:3]}")
         try:
-            K = np.asarray(e["K"], np.float64).reshape(3, 3)
-            R = np.asarray(e["R"], np.float64).reshape(3, 3)
-            t = np.asarray(e["t"], np.float64).reshape(3)
-            dist = np.asarray(e.get("distCoef", [0.0] * 5), np.float64).ravel()
             width, height = (int(x) for x in e["resolution"])
+            entry = {"K": e["K"], "dist": list(np.ravel(e.get("distCoef", [])))[:5], "R": e["R"],
+                     "t": np.ravel(e["t"]).tolist(), "width": width, "height": height}
         except (KeyError, TypeError, ValueError) as exc:
             raise ReebkinError(f"{path}: camera '{cid}' lacks or mangles {exc}; it needs resolution, K, "
                                "distCoef, R, t")
-        if abs(np.linalg.det(R) - 1.0) > ROTATION_TOLERANCE:
-            raise ReebkinError(f"{path}: camera '{cid}' R is not a rotation (det != 1); fix the calibration")
-        dist = np.concatenate([dist[:5], np.zeros(5 - min(dist.size, 5))])
-        out.append(Camera(cid, width, height, K, dist, R, t))
+        out.append(camera_from_entry(path, cid, entry))
     return out
 
 
