@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from test_workflow import ROOT, TINY, _snakemake, _workdir
+from test_workflow import ROOT, TINY, _snakemake, _workdir, tiny_run  # noqa: F401 (a fixture)
 
 PROFILE = ROOT / "workflow" / "profiles" / "slurm"
 # The rules the profile keeps off the queue (localrules in workflow/rules/report.smk).
@@ -84,13 +84,10 @@ def cluster():
 
 
 @pytest.mark.slow
-def test_slurm_run_gives_the_local_tables(cluster, tmp_path):
-    (tmp_path / "local").mkdir()
+@pytest.mark.xdist_group("tiny_run")
+def test_slurm_run_gives_the_local_tables(cluster, tiny_run, tmp_path):
+    local = tiny_run
     (tmp_path / "slurm").mkdir()
-    local = _workdir(tmp_path / "local", TINY)
-    res = _snakemake("--cores", "2", cwd=local)
-    assert res.returncode == 0, res.stderr[-4000:]
-
     remote = _workdir(tmp_path / "slurm", TINY)
     res = _snakemake(*SLURM_ARGS, cwd=remote)
     log = res.stdout + res.stderr

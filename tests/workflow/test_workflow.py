@@ -56,11 +56,23 @@ def test_unknown_config_key_fails_before_any_job(tmp_path):
     assert not (work / "resources").exists()
 
 
-@pytest.mark.slow
-def test_tiny_run_end_to_end(tmp_path):
-    work = _workdir(tmp_path, TINY)
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory):
+    """A finished local run of TINY, made once per test process and only read by its users.
+
+    Its users carry ``xdist_group("tiny_run")`` so that ``-n 2`` (with ``--dist loadgroup``) runs
+    them in one process and the run is made once.
+    """
+    work = _workdir(tmp_path_factory.mktemp("tiny_run"), TINY)
     res = _snakemake("--cores", "2", cwd=work)
     assert res.returncode == 0, res.stderr[-4000:]
+    return work
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("tiny_run")
+def test_tiny_run_end_to_end(tiny_run):
+    work = tiny_run
     out = work / "results" / "tiny"
     structure = json.loads((out / "kinematic_structure.json").read_text())
     names = [j["name"] for j in structure["joints"]]
