@@ -5,8 +5,8 @@ studio directories whose ready-made silhouettes are the exact masks, degraded:
 
 * ``noise``: salt-and-pepper (each pixel of the silhouette's bounding box,
   widened by 10 px, flipped with probability p: noise over the whole image
-  only slows the octree, which cannot decide the cells it speckles) and
-  boundary erosion (a disc of r pixels), every camera and frame;
+  only slows the octree, which cannot decide the cells it speckles),
+  boundary erosion and dilation (a disc of r pixels), every camera and frame;
 * ``wrong``: one random camera per frame gets a wrong mask, another frame's
   (12 frames away) on even frames, its own shifted by 30 px on odd ones;
 * ``cameras``: exact masks of 15, 12, 8 or 4 of the cameras (evenly spread).
@@ -17,9 +17,10 @@ evaluation of reebkin; no baselines) with ``hull.inconsistent_camera: drop``
 the cameras the hull stage dropped; a run that fails (e.g. an empty hull)
 says so. A PNG plots the three panels.
 
-Usage: ``python benchmarks/bench_robustness.py [--frames 24] [--dataset DIR] [--cores 2]``
-(``--dataset`` reuses a synthesised dataset directory, else one is synthesised).
-Writes ``benchmarks/out/bench_robustness.csv`` and ``.png``.
+Usage: ``python benchmarks/bench_robustness.py [--frames 36] [--dataset DIR] [--cores 2] [--plot PNG]``
+(``--dataset`` reuses a synthesised dataset directory, e.g. the default run's
+``resources/datasets/walk``, else one is synthesised). Writes
+``benchmarks/out/bench_robustness.csv`` and ``.png`` (or ``--plot``).
 """
 
 import argparse
@@ -30,6 +31,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import cv2
@@ -49,6 +51,7 @@ SEED = 0
 SALT_PEPPER = (0.02, 0.05)
 NOISE_MARGIN_PX = 10
 EROSION_PX = (1, 2)
+DILATION_PX = (2,)
 CAMERAS = (15, 12, 8, 4)
 SHIFT_PX = 30
 OTHER_FRAME = 12
@@ -57,6 +60,7 @@ OTHER_FRAME = 12
 CONDITIONS = ([(f"cams{n}", ("drop",)) for n in CAMERAS]
               + [(f"saltpepper{p}", ("drop",)) for p in SALT_PEPPER]
               + [(f"erode{r}", ("drop",)) for r in EROSION_PX]
+              + [(f"dilate{r}", ("drop",)) for r in DILATION_PX]
               + [("wrong", ("drop", "keep"))])
 
 log = logging.getLogger("bench_robustness")
@@ -79,10 +83,11 @@ def degrade(condition, masks, frames, cameras, rng):
             flip = rng.random(noisy[box].shape) < p
             noisy[box] = np.where(flip, 255 - noisy[box], noisy[box])
             out[key] = noisy
-    elif condition.startswith("erode"):
-        r = int(condition[len("erode"):])
+    elif condition.startswith(("erode", "dilate")):
+        op = cv2.erode if condition.startswith("erode") else cv2.dilate
+        r = int(condition.removeprefix("erode").removeprefix("dilate"))
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-        out = {key: cv2.erode(m, kernel) for key, m in masks.items()}
+        out = {key: op(m, kernel) for key, m in masks.items()}
     elif condition == "wrong":
         out = dict(masks)
         for i, frame in enumerate(frames):
@@ -172,7 +177,8 @@ def plot(path, rows):
 
     df = pd.DataFrame(rows)
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
-    panels = [("mask noise", [c for c in df["condition"].unique() if c.startswith(("saltpepper", "erode"))]),
+    panels = [("mask noise", ["cams15"] + [c for c in df["condition"].unique()
+                                          if c.startswith(("saltpepper", "erode", "dilate"))]),
               ("one wrong mask per frame", ["cams15", "wrong"]),
               ("cameras", [f"cams{n}" for n in CAMERAS])]
     for ax, (title, conditions) in zip(axes, panels):
@@ -198,10 +204,11 @@ def plot(path, rows):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=24, help="frames of the walk")
+    parser.add_argument("--frames", type=int, default=36, help="frames of the walk")
     parser.add_argument("--conditions", help="comma-separated subset of the conditions, e.g. cams15,wrong")
     parser.add_argument("--dataset", type=Path, help="a synthesised dataset directory to reuse")
     parser.add_argument("--cores", type=int, default=2)
+    parser.add_argument("--plot", type=Path, default=OUT / "bench_robustness.png", help="the PNG written")
     parser.add_argument("--keep-scratch", action="store_true", help="leave the scratch directory")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -223,7 +230,9 @@ def main():
     for policy in ("drop", "keep"):
         names = [c for c, policies in conditions if policy in policies]
         log.info("running %s on %s", policy, names)
+        start = time.perf_counter()
         work = run_workflow(scratch, names, policy, args.cores)
+        log.info("%s: %.1f min", policy, (time.perf_counter() - start) / 60)
         for name in names:
             rows.append({"condition": name, "policy": policy, **collect(work, name, wrong[name])})
     keys = ["condition", "policy", "edist_mm", "matched_mm", "cameras_dropped", "wrong_dropped", "clean_dropped",
@@ -233,8 +242,8 @@ def main():
           "degraded)\n")
     print_markdown(rows, keys)
     write_csv(OUT / "bench_robustness.csv", rows, keys)
-    plot(OUT / "bench_robustness.png", rows)
-    print(f"\nwritten {OUT / 'bench_robustness.csv'} and .png; scratch {scratch}")
+    plot(args.plot, rows)
+    print(f"\nwritten {OUT / 'bench_robustness.csv'} and {args.plot}; scratch {scratch}")
     if not args.keep_scratch:
         shutil.rmtree(scratch, ignore_errors=True)
 
