@@ -25,8 +25,10 @@ def add_arguments(parser):
 
 
 def load_fit(path):
-    """Frames (T,) int64, positions (T,n,3) float64, edges (e,2) int64 and model frame of a fit.
+    """Frames (T,) int64, positions (T,n,3) float64, edges (e,2) int64, model frame and samples of a fit.
 
+    The samples (T,) int64 are the frames' indices in the dataset's frame list
+    (:mod:`reebkin.stages.samples`); a fit written without them counts its frame numbers.
     Raises ReebkinError naming the file when it is missing or malformed.
     """
     try:
@@ -35,20 +37,26 @@ def load_fit(path):
             positions = np.asarray(npz["positions"], dtype=np.float64)
             edges = np.asarray(npz["edges"], dtype=np.int64).reshape(-1, 2)
             model = int(npz["model_frame"]) if "model_frame" in npz.files else -1
+            samples = (np.asarray(npz["samples"], dtype=np.int64).ravel() if "samples" in npz.files
+                       else frames.copy())
     except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
         raise ReebkinError(f"{path}: not a readable .fit.npz ({exc}); re-run 'reebkin fit'")
-    return frames, positions, edges, model
+    if samples.shape != frames.shape:
+        raise ReebkinError(f"{path}: {len(samples)} samples for {len(frames)} frames; re-run 'reebkin fit'")
+    return frames, positions, edges, model, samples
 
 
 def run(args):
-    """Cluster the fit's nodes and write the .kin.json."""
+    """Cluster the fit's nodes and write the .kin.json (under the fit's frame numbers)."""
     start = time.perf_counter()
     params = from_mapping(ClusterParams, args.params, where="config key 'cluster'")
-    frames, positions, edges, model = load_fit(args.fit)
+    frames, positions, edges, model, samples = load_fit(args.fit)
     try:
-        structure = piecewise_structure(frames, positions, edges, params=params)
+        # Velocities (Eq 10) per sample: a gap in the studio's numbering is one step.
+        structure = piecewise_structure(samples, positions, edges, params=params)
     except ReebkinError as exc:
         raise ReebkinError(f"{args.fit}: {exc}") from None
+    structure = dataclasses.replace(structure, frames=frames.copy())
     save_structure(args.output, structure,
                    extra={"model_frame": model, "fit": str(args.fit),
                           "params": dataclasses.asdict(params)})

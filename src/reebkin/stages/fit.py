@@ -13,6 +13,7 @@ from ..kin.select import load_intervals
 from ..params import from_mapping
 from ..reeb.graph import load_reeb_graph
 from ..reeb.similarity import SimilarityParams
+from .samples import FrameSamples
 
 __all__ = ["add_arguments", "run"]
 
@@ -28,8 +29,9 @@ def add_arguments(parser):
     parser.add_argument("--similarity", type=json_arg, default={},
                         help="JSON object of SimilarityParams (model update)")
     parser.add_argument("--frames", type=parse_frames, default=None,
-                        help="optional frame list; the interval keeps only these (default: every "
-                             "frame from start to stop)")
+                        help="the dataset's frame list; the interval keeps only these, and the "
+                             "fit records each frame's sample index in it (default: every frame "
+                             "from start to stop)")
     parser.add_argument("--output", required=True, help="output .fit.npz")
 
 
@@ -45,15 +47,19 @@ def run(args):
                            f"re-run 'reebkin select' or the workflow")
     lo, hi = int(intervals.start[k]), int(intervals.stop[k])
     frames = list(range(lo, hi + 1))
+    samples = np.array(frames, dtype=np.int64)
     if args.frames is not None:
+        # The listed frames are the sequence's consecutive samples (reebkin.stages.samples): the
+        # cluster stage takes velocities per sample, so a gap in the numbering is one step.
         wanted = set(args.frames)
         frames = [f for f in frames if f in wanted]
+        samples = FrameSamples.of(args.frames).index(frames, where="--frames")
     graphs = {f: load_reeb_graph(args.graphs.format(frame=f"{f:06d}")) for f in frames}
     model = int(intervals.model_frame[k])
     result = fit_interval(graphs, model, frames, level=int(levels[k]), deform_params=params,
                           similarity_params=sim_params)
-    save_npz(args.output, frames=result.frames, positions=result.positions, edges=result.edges,
-             model_frame=np.int64(result.model_frame), init_frame=result.init_frame,
+    save_npz(args.output, frames=result.frames, samples=samples, positions=result.positions,
+             edges=result.edges, model_frame=np.int64(result.model_frame), init_frame=result.init_frame,
              level=np.int64(levels[k]), converged=result.converged, n_iter=result.n_iter)
     log.info("fit interval %03d: model %d, frames %d-%d, %d nodes, median %d steps, %d not converged, "
              "%.2f s", k, model, lo, hi, result.positions.shape[1], int(np.median(result.n_iter)),

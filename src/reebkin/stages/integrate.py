@@ -2,7 +2,9 @@
 
 The structure is found in the internal frame (Y up, metres); the joints
 table and the BVH are written in the studio's own axes (``--dataset``), the
-table in millimetres.
+table in millimetres. The frames are the sequence's consecutive samples
+(:mod:`reebkin.stages.samples`): integration runs on sample indices, and the
+outputs carry the studio's frame numbers.
 """
 
 import dataclasses
@@ -16,6 +18,7 @@ from ..kin.integrate import (IntegrateParams, export_bvh, integrate_structures,
                              write_joints_table, write_structure_json)
 from ..params import from_mapping
 from .cluster import load_fit
+from .samples import FrameSamples
 from .silhouettes import add_studio_arguments, studio_of
 
 __all__ = ["add_arguments", "run"]
@@ -119,6 +122,12 @@ def run(args):
     structures = [load_structure(p) for p in args.kin]
     fits = [load_fit(p)[:3] for p in args.fits]
     frames = sorted(set(args.frames))
+    samples = FrameSamples.of(frames, *[fit[0] for fit in fits])
+    # Interpolation, smoothing and nearest-in-time choices count samples, not frame numbers.
+    structures = [dataclasses.replace(s, frames=samples.index(s.frames, where=path))
+                  for s, path in zip(structures, args.kin)]
+    fits = [(samples.index(f, where=path), positions, edges)
+            for (f, positions, edges), path in zip(fits, args.fits)]
     if params.method == "chains":
         graphs = _own_graphs(args.graphs, args.fits[0], frames, level=params.chain_level)
     else:
@@ -127,8 +136,9 @@ def run(args):
                 if params.method == "chains" and params.chain_missing_arm == "surface" else None)
     volumes = (_Hulls(args.hulls, frames)
                if params.method == "chains" and params.chain_pose_fit == "volume" else None)
-    structure = integrate_structures(structures, fits, frames, params=params, graphs=graphs,
-                                     surfaces=surfaces, volumes=volumes)
+    structure = integrate_structures(structures, fits, samples.index(frames), params=params,
+                                     graphs=graphs, surfaces=surfaces, volumes=volumes)
+    structure = dataclasses.replace(structure, frames=samples.frame(structure.frames))
     if studio is not None and not studio.axes.is_identity:
         # Out in the studio's own axes: a rotation only (the table says mm, the BVH its unit_scale).
         own = structure.positions @ studio.axes.rotation

@@ -224,6 +224,7 @@ def method_tables(method, frames, worst, bones, fixed, fixed_parents, branches, 
     ----------
     method : str
     frames : (F,) int64
+        The frames judged, taken as consecutive samples at `fps` (for the jitter).
     worst : list of F (J_f,) float64
         Each joint's distance from its worst camera's silhouette, metres (NaN: absent).
     bones : list of F (B_f,) float64
@@ -260,7 +261,9 @@ def method_tables(method, frames, worst, bones, fixed, fixed_parents, branches, 
         cv = link_length_cv(fixed, fixed_parents)
         cv = cv[np.isfinite(cv)]
         cv_pct = 100.0 * float(cv.mean()) if cv.size else np.nan
-        acc = acceleration_magnitude(fixed, frames, fps=fps)
+        # The frames are the sequence's consecutive samples (reebkin.stages.samples): a gap in the
+        # studio's numbering is one step of 1/fps.
+        acc = acceleration_magnitude(fixed, np.arange(len(frames)), fps=fps)
         table["jitter_rms_mm_s2"] = [float(np.sqrt(np.mean(a[np.isfinite(a)] ** 2))) if np.isfinite(a).any()
                                      else np.nan for a in acc]
         finite = acc[np.isfinite(acc)]

@@ -34,7 +34,7 @@ def run(args):
         raise ReebkinError(f"{args.fit}: fit not found; run 'reebkin fit' for this interval")
     if not Path(args.kin).exists():
         raise ReebkinError(f"{args.kin}: kin.json not found; run 'reebkin cluster --fit {args.fit}'")
-    frames, positions, edges, model = load_fit(args.fit)
+    frames, positions, edges, model, _ = load_fit(args.fit)
     structure = load_structure(args.kin)
     # The interval id is the fit's file stem (results/fit/{ds}/{interval}.fit.npz).
     interval = Path(args.fit).name.split(".")[0]
