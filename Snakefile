@@ -45,6 +45,17 @@ include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/report.smk"
 
 
+# A studio's deleted input file (a mask, a video, its calibration) stops the run here, naming it:
+# Snakemake itself would keep the outputs made from it (common.smk, check_studio_inputs). Only
+# the main process checks; a cluster job's own Snakemake needs no second look.
+if workflow.is_main_process:
+    try:
+        check_studio_inputs(config["datasets"])
+    except (ReebkinError, WorkflowError) as exc:
+        print(f"reebkin: error: {exc}", file=sys.stderr)
+        sys.exit(1)
+
+
 rule all:
     input:
         get_final_outputs,

@@ -4,9 +4,9 @@
 # (below). Never tune on it; walk and dance_a are development clips (labelled so by
 # benchmarks/bench_regression.py), the others are regression.
 #   .venv/bin/snakemake --workflow-profile workflow/profiles/default --configfile config/regression.yaml \
-#       --replace-workflow-config --keep-going
-# (--replace-workflow-config: without it config/config.yaml's walk would join the run, synthesised
-# in this compact studio under the name of the default run's full-studio dataset.)
+#       --keep-going
+# (its datasets replace config/config.yaml's, so the default run's walk does not join the run:
+# reebkin.config.run_config; no --replace-workflow-config needed.)
 #   .venv/bin/python benchmarks/bench_regression.py
 # Every key not given here takes its default (config/README.md).
 seed: 0

@@ -211,12 +211,11 @@ def gapped(ref, tmp_path_factory):
 
 
 def test_frame_gaps_work_end_to_end(gapped):
-    """A gap keeps the studio's numbers and changes nothing frame by frame.
+    """A gap keeps the studio's numbers and changes nothing else.
 
-    The per-frame stages (hull, mesh, Reeb graph) of frames 0, 1, 2, 4, 5 equal those of the
-    same frames renumbered 0-4, and every frame is integrated and evaluated under its own
-    number. The joints themselves may differ: node velocities (Eq 10) are taken per frame
-    number, so the step across the gap counts as two frames, as it should.
+    The listed frames are the sequence's samples, taken as consecutive (README, "Bring your own
+    studio"): frames 0, 1, 2, 4, 5 give the hulls, meshes, Reeb graphs, intervals, joints and
+    Edist of the same frames renumbered 0-4, each under its own number.
     """
     work_gap, work_flat, _, _ = gapped
     keep = [0, 1, 2, 4, 5]
@@ -231,19 +230,27 @@ def test_frame_gaps_work_end_to_end(gapped):
         a, b = (json.loads((w / graph.format(n)).read_text()) for w, n in ((work_gap, f), (work_flat, i)))
         a.pop("frame", None), b.pop("frame", None)
         assert a == b, f
+    intervals = [pd.read_csv(w / "results" / "select" / STUDIO / "intervals.tsv", sep="\t")
+                 for w in (work_gap, work_flat)]
+    for column in ("model_frame", "start", "stop"):
+        assert intervals[0][column].tolist() == [keep[f] for f in intervals[1][column]], column
+    joints, flat_joints = _joints(work_gap), _joints(work_flat)
+    assert joints["frame"].tolist() == [keep[f] for f in flat_joints["frame"]]
+    pd.testing.assert_frame_equal(joints.drop(columns="frame"), flat_joints.drop(columns="frame"),
+                                  check_exact=True)
     frames, edist = _edist(work_gap)
     flat_frames, flat_edist = _edist(work_flat)
     assert frames.tolist() == keep and flat_frames.tolist() == [0, 1, 2, 3, 4]
-    assert np.isfinite(edist).all() and np.isfinite(flat_edist).all()
-    joints = _joints(work_gap)
-    assert sorted(joints["frame"].unique()) == keep
-    assert np.isfinite(joints[["x_mm", "y_mm", "z_mm"]].to_numpy()).all()
+    assert np.isfinite(edist).all()
+    np.testing.assert_array_equal(edist, flat_edist)
 
 
-@pytest.mark.xfail(strict=True, reason="known bug (session 6): a dry run after the calibration edit does not "
-                   "stop on the deleted mask; the mask is declared as a hull input, why Snakemake plans "
-                   "the job anyway is not yet found")
 def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(gapped, tmp_path):
+    """Every hull chunk reads the edited calibration; a deleted mask stops even a dry run, naming it.
+
+    Snakemake alone would drop the hull job of the deleted mask's chunk and keep its old hull (a
+    missing input whose job's output exists is not an error to it): the Snakefile checks instead.
+    """
     _, work, base, _ = gapped
     studio = base / "flat"
     res = st.snakemake(work, "-n")
@@ -259,7 +266,11 @@ def test_calibration_edit_reruns_every_hull_and_a_deleted_mask_is_noticed(gapped
     try:
         res = st.snakemake(work, "-n")
         assert res.returncode != 0
-        assert "c05/1.png" in res.stdout + res.stderr
+        lines = [line for line in res.stderr.splitlines() if line.startswith("reebkin: error:")]
+        assert len(lines) == 1 and "c05/1.png is missing" in lines[0] and "dataset.yaml" in lines[0], res.stderr
+        # Asking for an output kept from before the deletion does not hide it either.
+        res = st.snakemake(work, "-n", f"results/mesh/{STUDIO}/000000-000002.mesh.tsv")
+        assert res.returncode != 0 and "c05/1.png is missing" in res.stderr
     finally:
         moved.rename(studio / "c05" / "1.png")
 

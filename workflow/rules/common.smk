@@ -1,6 +1,7 @@
 import functools
 import json
 import math
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -404,6 +405,35 @@ def get_check_inputs(wildcards):
     if is_studio(wildcards.dataset):
         inputs.extend(str(p) for p in get_studio(wildcards.dataset).calibration_files() if p.is_file())
     return inputs
+
+
+def get_studio_input_files(dataset):
+    """Every file of a studio that some rule declares as input: the union of the rules' inputs."""
+    studio = get_studio(dataset)
+    files = [studio.manifest, *studio.input_files(), *studio.groundtruth_files()]
+    if studio.needs_cameras:
+        files += studio.calibration_files()
+    return files
+
+
+def check_studio_inputs(datasets):
+    """Stop (ReebkinError, one line) when a declared input file of a studio dataset is missing.
+
+    Snakemake does not stop on a missing input of a job whose output is already there: it drops
+    the job and takes the output as a source file. So a mask (or video, calibration, ...) deleted
+    after its hull was carved would go unnoticed, even when that hull is due to be carved again
+    (a calibration edit). Checked here instead, from the same lists the rules declare.
+    """
+    for dataset in datasets:
+        if not is_studio(dataset):
+            continue
+        missing = [p for p in get_studio_input_files(dataset) if not os.path.exists(p)]
+        if missing:
+            studio = get_studio(dataset)
+            more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
+            raise ReebkinError(f"dataset '{dataset}': input file {missing[0]} is missing{more}; restore it, "
+                               f"or take its frame or camera out of {studio.manifest} "
+                               f"('reebkin check {studio.root}' lists every problem)")
 
 
 def get_check_params(wildcards):

@@ -29,7 +29,14 @@ the stages report a missing one with its camera and frame).
 Frames and videos: a video holds consecutive frames, and the frame number
 ``n`` is its frame index ``n - video_first_frame``, so listing frames 10-25
 of a full video reads video frames 10-25. Images, silhouettes, volumes and
-meshes are addressed by their pattern. World coordinates (calibration,
+meshes are addressed by their pattern. The listed frames are the
+sequence's samples, taken as consecutive: with ``frames: [0, 1, 2, 4, 5]``
+the kinematic stages step from 2 to 4 as from 1 to 2 (node velocities, Eq
+10; interpolation and smoothing over frames; the jitter criterion at
+``fps``), so a gap changes no result, only the labels, and every output
+keeps the studio's frame numbers (:mod:`reebkin.stages.samples`). List
+every frame, or give ``fps`` as the rate of the listed frames, when time
+matters. World coordinates (calibration,
 volumes, meshes, ground truth) are in the studio's own axes and unit and
 are converted to the library's (Y up, metres) on the way in, see
 :mod:`reebkin.studio.axes`.
