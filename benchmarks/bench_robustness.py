@@ -17,9 +17,10 @@ evaluation of reebkin; no baselines) with ``hull.inconsistent_camera: drop``
 the cameras the hull stage dropped; a run that fails (e.g. an empty hull)
 says so. A PNG plots the three panels.
 
-Usage: ``python benchmarks/bench_robustness.py [--frames 36] [--dataset DIR] [--cores 2] [--plot PNG]``
-(``--dataset`` reuses a synthesised dataset directory, e.g. the default run's
-``resources/datasets/walk``, else one is synthesised). Writes
+Usage: ``python benchmarks/bench_robustness.py [--frames 36] [--dataset DIR] [--cores 2] [--plot PNG]
+[--scratch DIR --keep-scratch]`` (``--dataset`` reuses a synthesised dataset directory, e.g. the
+default run's ``resources/datasets/walk``, else one is synthesised; ``--scratch`` with a killed
+run's kept directory resumes it, Snakemake doing only what is left). Writes
 ``benchmarks/out/bench_robustness.csv`` and ``.png`` (or ``--plot``).
 """
 
@@ -111,7 +112,11 @@ def make_studio(dataset, directory, condition, frames, rng):
     ids = [c.id for c in cams]
     masks = {(c, f): _read_mask(dataset, c, f) for c in ids for f in frames}
     masks, wrong = degrade(condition, masks, frames, ids, rng)
-    directory.mkdir(parents=True)
+    if (directory / "dataset.json").is_file():
+        # Resuming (--scratch): the same seed made the same masks; rewriting them would only make
+        # Snakemake carve again.
+        return wrong
+    directory.mkdir(parents=True, exist_ok=True)
     info = json.loads((dataset / "dataset.json").read_text())
     (directory / "dataset.json").write_text(json.dumps({"name": directory.name, "fps": info["fps"],
                                                         "frames": list(frames), "cameras": ids}))
@@ -129,16 +134,23 @@ def run_workflow(scratch, names, policy, cores):
     config = {"datasets": {name: {"kind": "studio", "path": str(scratch / "studios" / name)} for name in names},
               "hull": {"inconsistent_camera": policy}}
     work = scratch / policy
-    (work / "config").mkdir(parents=True)
+    resume = (work / "run.yaml").is_file()
+    (work / "config").mkdir(parents=True, exist_ok=True)
     for item in (ROOT / "config").iterdir():
         target = work / "config" / item.name
-        (shutil.copytree if item.is_dir() else shutil.copy)(item, target)
+        if item.is_dir():
+            shutil.copytree(item, target, dirs_exist_ok=True)
+        else:
+            shutil.copy(item, target)
     (work / "run.yaml").write_text(yaml.safe_dump(config))
     targets = [f"results/eval/{name}/reebkin.summary.tsv" for name in names]
     cmd = [str(BIN / "snakemake"), "-s", str(ROOT / "Snakefile"), "--directory", str(work), "--cores", str(cores),
-           "--configfile", str(work / "run.yaml"), "--keep-going", *targets]
+           "--configfile", str(work / "run.yaml"), "--keep-going", "--rerun-incomplete", *targets]
     env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
-    with open(work / "snakemake.log", "w") as fh:
+    with open(work / "snakemake.log", "a" if resume else "w") as fh:
+        if resume:
+            # A run killed half-way leaves its lock: lift it, then Snakemake does what is left.
+            subprocess.run(cmd + ["--unlock"], cwd=work, env=env, stdout=fh, stderr=subprocess.STDOUT, check=False)
         subprocess.run(cmd, cwd=work, env=env, stdout=fh, stderr=subprocess.STDOUT, check=False)
     return work
 
@@ -209,12 +221,17 @@ def main():
     parser.add_argument("--dataset", type=Path, help="a synthesised dataset directory to reuse")
     parser.add_argument("--cores", type=int, default=2)
     parser.add_argument("--plot", type=Path, default=OUT / "bench_robustness.png", help="the PNG written")
+    parser.add_argument("--scratch", type=Path, help="the scratch directory: a killed run's (kept) to resume "
+                                                      "it, else a new temporary one")
     parser.add_argument("--keep-scratch", action="store_true", help="leave the scratch directory")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    scratch = Path(tempfile.mkdtemp(prefix="reebkin_robust_"))
+    scratch = args.scratch or Path(tempfile.mkdtemp(prefix="reebkin_robust_"))
+    scratch.mkdir(parents=True, exist_ok=True)
     dataset = args.dataset
-    if dataset is None:
+    if dataset is None and (scratch / "walk" / "dataset.json").is_file():
+        dataset = scratch / "walk"
+    elif dataset is None:
         dataset = scratch / "walk"
         source = {"kind": "deepmimic", "clip": "walk", "fps": 30, "max_frames": args.frames}
         subprocess.run([str(BIN / "reebkin"), "synth", "--name", "walk", "--source", json.dumps(source),
