@@ -229,10 +229,9 @@ def main():
     scratch = args.scratch or Path(tempfile.mkdtemp(prefix="reebkin_robust_"))
     scratch.mkdir(parents=True, exist_ok=True)
     dataset = args.dataset
-    if dataset is None and (scratch / "walk" / "dataset.json").is_file():
+    if dataset is None:
         dataset = scratch / "walk"
-    elif dataset is None:
-        dataset = scratch / "walk"
+    if not (dataset / "dataset.json").is_file():
         source = {"kind": "deepmimic", "clip": "walk", "fps": 30, "max_frames": args.frames}
         subprocess.run([str(BIN / "reebkin"), "synth", "--name", "walk", "--source", json.dumps(source),
                         "--seed", str(SEED), "--out", str(dataset)], check=True)
