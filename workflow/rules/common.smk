@@ -395,15 +395,15 @@ def get_picture_outputs(wildcards):
 
 
 def get_check_inputs(wildcards):
-    """Input function of the check: the manifest and the calibration files that exist.
+    """Input function of the check: the manifest and the calibration files.
 
-    A missing calibration file is left out so that the check runs and reports it rather than
-    Snakemake stopping on a missing input. Per-frame files are not inputs: editing one mask must
-    rerun only its own chunk (the hull rule declares it), not the check and through it every chunk.
+    (A missing one has already stopped the run: check_studio_inputs.) Per-frame files are not
+    inputs: editing one mask must rerun only its own chunk (the hull rule declares it), not the
+    check and through it every chunk.
     """
     inputs = get_manifest_input(wildcards)
     if is_studio(wildcards.dataset):
-        inputs.extend(str(p) for p in get_studio(wildcards.dataset).calibration_files() if p.is_file())
+        inputs.extend(str(p) for p in get_studio(wildcards.dataset).calibration_files())
     return inputs
 
 
