@@ -5,8 +5,8 @@ studio directories whose ready-made silhouettes are the exact masks, degraded:
 
 * ``noise``: salt-and-pepper (each pixel of the silhouette's bounding box,
   widened by 10 px, flipped with probability p: noise over the whole image
-  only slows the octree, which cannot decide the cells it speckles) and
-  boundary erosion (a disc of r pixels), every camera and frame;
+  only slows the octree, which cannot decide the cells it speckles),
+  boundary erosion and dilation (a disc of r pixels), every camera and frame;
 * ``wrong``: one random camera per frame gets a wrong mask, another frame's
   (12 frames away) on even frames, its own shifted by 30 px on odd ones;
 * ``cameras``: exact masks of 15, 12, 8 or 4 of the cameras (evenly spread).
@@ -17,9 +17,11 @@ evaluation of reebkin; no baselines) with ``hull.inconsistent_camera: drop``
 the cameras the hull stage dropped; a run that fails (e.g. an empty hull)
 says so. A PNG plots the three panels.
 
-Usage: ``python benchmarks/bench_robustness.py [--frames 24] [--dataset DIR] [--cores 2]``
-(``--dataset`` reuses a synthesised dataset directory, else one is synthesised).
-Writes ``benchmarks/out/bench_robustness.csv`` and ``.png``.
+Usage: ``python benchmarks/bench_robustness.py [--frames 36] [--dataset DIR] [--cores 2] [--plot PNG]
+[--scratch DIR --keep-scratch]`` (``--dataset`` reuses a synthesised dataset directory, e.g. the
+default run's ``resources/datasets/walk``, else one is synthesised; ``--scratch`` with a killed
+run's kept directory resumes it, Snakemake doing only what is left). Writes
+``benchmarks/out/bench_robustness.csv`` and ``.png`` (or ``--plot``).
 """
 
 import argparse
@@ -30,6 +32,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import cv2
@@ -49,6 +52,7 @@ SEED = 0
 SALT_PEPPER = (0.02, 0.05)
 NOISE_MARGIN_PX = 10
 EROSION_PX = (1, 2)
+DILATION_PX = (2,)
 CAMERAS = (15, 12, 8, 4)
 SHIFT_PX = 30
 OTHER_FRAME = 12
@@ -57,6 +61,7 @@ OTHER_FRAME = 12
 CONDITIONS = ([(f"cams{n}", ("drop",)) for n in CAMERAS]
               + [(f"saltpepper{p}", ("drop",)) for p in SALT_PEPPER]
               + [(f"erode{r}", ("drop",)) for r in EROSION_PX]
+              + [(f"dilate{r}", ("drop",)) for r in DILATION_PX]
               + [("wrong", ("drop", "keep"))])
 
 log = logging.getLogger("bench_robustness")
@@ -79,10 +84,11 @@ def degrade(condition, masks, frames, cameras, rng):
             flip = rng.random(noisy[box].shape) < p
             noisy[box] = np.where(flip, 255 - noisy[box], noisy[box])
             out[key] = noisy
-    elif condition.startswith("erode"):
-        r = int(condition[len("erode"):])
+    elif condition.startswith(("erode", "dilate")):
+        op = cv2.erode if condition.startswith("erode") else cv2.dilate
+        r = int(condition.removeprefix("erode").removeprefix("dilate"))
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-        out = {key: cv2.erode(m, kernel) for key, m in masks.items()}
+        out = {key: op(m, kernel) for key, m in masks.items()}
     elif condition == "wrong":
         out = dict(masks)
         for i, frame in enumerate(frames):
@@ -106,7 +112,11 @@ def make_studio(dataset, directory, condition, frames, rng):
     ids = [c.id for c in cams]
     masks = {(c, f): _read_mask(dataset, c, f) for c in ids for f in frames}
     masks, wrong = degrade(condition, masks, frames, ids, rng)
-    directory.mkdir(parents=True)
+    if (directory / "dataset.json").is_file():
+        # Resuming (--scratch): the same seed made the same masks; rewriting them would only make
+        # Snakemake carve again.
+        return wrong
+    directory.mkdir(parents=True, exist_ok=True)
     info = json.loads((dataset / "dataset.json").read_text())
     (directory / "dataset.json").write_text(json.dumps({"name": directory.name, "fps": info["fps"],
                                                         "frames": list(frames), "cameras": ids}))
@@ -124,16 +134,23 @@ def run_workflow(scratch, names, policy, cores):
     config = {"datasets": {name: {"kind": "studio", "path": str(scratch / "studios" / name)} for name in names},
               "hull": {"inconsistent_camera": policy}}
     work = scratch / policy
-    (work / "config").mkdir(parents=True)
+    resume = (work / "run.yaml").is_file()
+    (work / "config").mkdir(parents=True, exist_ok=True)
     for item in (ROOT / "config").iterdir():
         target = work / "config" / item.name
-        (shutil.copytree if item.is_dir() else shutil.copy)(item, target)
+        if item.is_dir():
+            shutil.copytree(item, target, dirs_exist_ok=True)
+        else:
+            shutil.copy(item, target)
     (work / "run.yaml").write_text(yaml.safe_dump(config))
     targets = [f"results/eval/{name}/reebkin.summary.tsv" for name in names]
     cmd = [str(BIN / "snakemake"), "-s", str(ROOT / "Snakefile"), "--directory", str(work), "--cores", str(cores),
-           "--configfile", str(work / "run.yaml"), "--keep-going", *targets]
+           "--configfile", str(work / "run.yaml"), "--keep-going", "--rerun-incomplete", *targets]
     env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
-    with open(work / "snakemake.log", "w") as fh:
+    with open(work / "snakemake.log", "a" if resume else "w") as fh:
+        if resume:
+            # A run killed half-way leaves its lock: lift it, then Snakemake does what is left.
+            subprocess.run(cmd + ["--unlock"], cwd=work, env=env, stdout=fh, stderr=subprocess.STDOUT, check=False)
         subprocess.run(cmd, cwd=work, env=env, stdout=fh, stderr=subprocess.STDOUT, check=False)
     return work
 
@@ -172,7 +189,8 @@ def plot(path, rows):
 
     df = pd.DataFrame(rows)
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
-    panels = [("mask noise", [c for c in df["condition"].unique() if c.startswith(("saltpepper", "erode"))]),
+    panels = [("mask noise", ["cams15"] + [c for c in df["condition"].unique()
+                                          if c.startswith(("saltpepper", "erode", "dilate"))]),
               ("one wrong mask per frame", ["cams15", "wrong"]),
               ("cameras", [f"cams{n}" for n in CAMERAS])]
     for ax, (title, conditions) in zip(axes, panels):
@@ -198,17 +216,22 @@ def plot(path, rows):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=24, help="frames of the walk")
+    parser.add_argument("--frames", type=int, default=36, help="frames of the walk")
     parser.add_argument("--conditions", help="comma-separated subset of the conditions, e.g. cams15,wrong")
     parser.add_argument("--dataset", type=Path, help="a synthesised dataset directory to reuse")
     parser.add_argument("--cores", type=int, default=2)
+    parser.add_argument("--plot", type=Path, default=OUT / "bench_robustness.png", help="the PNG written")
+    parser.add_argument("--scratch", type=Path, help="the scratch directory: a killed run's (kept) to resume "
+                                                      "it, else a new temporary one")
     parser.add_argument("--keep-scratch", action="store_true", help="leave the scratch directory")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    scratch = Path(tempfile.mkdtemp(prefix="reebkin_robust_"))
+    scratch = args.scratch or Path(tempfile.mkdtemp(prefix="reebkin_robust_"))
+    scratch.mkdir(parents=True, exist_ok=True)
     dataset = args.dataset
     if dataset is None:
         dataset = scratch / "walk"
+    if not (dataset / "dataset.json").is_file():
         source = {"kind": "deepmimic", "clip": "walk", "fps": 30, "max_frames": args.frames}
         subprocess.run([str(BIN / "reebkin"), "synth", "--name", "walk", "--source", json.dumps(source),
                         "--seed", str(SEED), "--out", str(dataset)], check=True)
@@ -223,7 +246,9 @@ def main():
     for policy in ("drop", "keep"):
         names = [c for c, policies in conditions if policy in policies]
         log.info("running %s on %s", policy, names)
+        start = time.perf_counter()
         work = run_workflow(scratch, names, policy, args.cores)
+        log.info("%s: %.1f min", policy, (time.perf_counter() - start) / 60)
         for name in names:
             rows.append({"condition": name, "policy": policy, **collect(work, name, wrong[name])})
     keys = ["condition", "policy", "edist_mm", "matched_mm", "cameras_dropped", "wrong_dropped", "clean_dropped",
@@ -233,8 +258,8 @@ def main():
           "degraded)\n")
     print_markdown(rows, keys)
     write_csv(OUT / "bench_robustness.csv", rows, keys)
-    plot(OUT / "bench_robustness.png", rows)
-    print(f"\nwritten {OUT / 'bench_robustness.csv'} and .png; scratch {scratch}")
+    plot(args.plot, rows)
+    print(f"\nwritten {OUT / 'bench_robustness.csv'} and {args.plot}; scratch {scratch}")
     if not args.keep_scratch:
         shutil.rmtree(scratch, ignore_errors=True)
 
