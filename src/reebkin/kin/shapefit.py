@@ -31,7 +31,8 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from ..errors import ReebkinError
-from .refine import _motion, _start_offsets, _tree, impose_lengths
+from .articulation import impose_lengths
+from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
 
 __all__ = ["ShapeFitWeights", "VolumeField", "link_radii", "fit_frame", "fit_volumes"]
 
