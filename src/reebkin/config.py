@@ -33,7 +33,7 @@ SECTIONS = {
     "select": "reebkin.kin.select:SelectParams",
     "deform": "reebkin.kin.deform:DeformParams",
     "cluster": "reebkin.kin.cluster:ClusterParams",
-    "integrate": "reebkin.kin.integrate:IntegrateParams",
+    "integrate": "reebkin.kin.integrate_params:IntegrateParams",
     "cylinder": "reebkin.evaluate.cylinder:CylinderParams",
     "peer": "reebkin.evaluate.skeleton_peer:PeerParams",
     "evaluate": "reebkin.evaluate.criteria:EvaluateParams",

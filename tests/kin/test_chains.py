@@ -7,191 +7,14 @@ import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
-from reebkin.kin.chains import (branch_paths, chain_structure, compass_walk, corners,
-                                facing_from_branches, frame_branches, label_ends,
-                                nearest_point_to_lines, smooth_tracks, trunk_frames, two_link_ik,
-                                wrist_arc)
+from reebkin.kin.chains import chain_structure
+from reebkin.kin.framegraph import label_ends
 from reebkin.kin.integrate import KinematicStructure, fk_deviation
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+from _limbs import FIVE, sliding_nodes, star_graph  # noqa: E402
 from _surfaces import box_points, cylinder_points  # noqa: E402
-
-FIVE = ("head", "left_arm", "right_arm", "left_leg", "right_leg")
-
-
-def _bent(elbow_angle, upper=0.3, lower=0.25):
-    """Root, elbow and end of a two-link arm in the xy plane bent by `elbow_angle`."""
-    root = np.zeros(3)
-    elbow = root + upper * np.array([0.0, -1.0, 0.0])
-    end = elbow + lower * np.array([np.sin(elbow_angle), -np.cos(elbow_angle), 0.0])
-    return root, elbow, end
-
-
-def _sliding_nodes(points, spacing, offset):
-    """Nodes every `spacing` along a polyline, shifted along it by `offset` (sliding)."""
-    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    arc = np.r_[0.0, np.cumsum(seg)]
-    s = np.r_[np.arange(offset, arc[-1], spacing), arc[-1]]
-    return np.stack([np.interp(s, arc, points[:, k]) for k in range(3)], axis=1)
-
-
-def test_corners_recover_elbow_of_sliding_nodes():
-    for angle, offset in ((0.8, 0.0), (1.1, 0.013), (0.6, 0.027)):
-        root, elbow, end = _bent(angle)
-        nodes = _sliding_nodes(np.array([root, elbow, end]), 0.04, offset)
-        got = corners(np.vstack([root, nodes[1:]]), 2, step=0.005)
-        assert np.linalg.norm(got[1] - elbow) < 0.01
-        np.testing.assert_allclose(got[[0, -1]], [root, end])
-
-
-def test_chain_lengths_from_sliding_frames_are_true():
-    from reebkin.kin.chains import _pooled_lengths
-
-    rng = np.random.default_rng(0)
-    polys = []
-    for angle in np.linspace(0.3, 1.2, 9):
-        root, elbow, end = _bent(angle)
-        nodes = _sliding_nodes(np.array([root, elbow, end]), 0.04, rng.uniform(0, 0.04))
-        polys.append(np.vstack([root, nodes[1:]]))
-    np.testing.assert_allclose(_pooled_lengths(polys, 2), [0.3, 0.25], atol=0.01)
-
-
-def test_pooled_lengths_let_the_bent_frames_decide():
-    # Twelve frames of a nearly straight, noisy arm and three bent ones: the straight
-    # frames cannot place the elbow, and pooling their costs with the bent frames'
-    # leaves it where the bent frames put it.
-    from reebkin.kin.chains import _pooled_lengths
-
-    rng = np.random.default_rng(1)
-    polys = []
-    for angle in [0.05] * 12 + [0.9, 1.0, 1.1]:
-        root, elbow, end = _bent(angle)
-        nodes = _sliding_nodes(np.array([root, elbow, end]), 0.04, rng.uniform(0, 0.04))
-        nodes[1:-1] += rng.normal(0.0, 0.004, size=nodes[1:-1].shape)
-        polys.append(np.vstack([root, nodes[1:]]))
-    np.testing.assert_allclose(_pooled_lengths(polys, 2), [0.3, 0.25], atol=0.015)
-
-
-def test_pooled_lengths_of_a_three_link_leg_and_degenerate_input():
-    from reebkin.kin.chains import _pooled_lengths
-
-    polys = []
-    for knee, ankle in ((0.4, 0.7), (0.9, 0.2), (0.6, 1.0)):
-        hip = np.zeros(3)
-        k = hip + 0.42 * np.array([np.sin(knee), -np.cos(knee), 0.0])
-        a = k + 0.40 * np.array([np.sin(knee - ankle), -np.cos(knee - ankle), 0.0])
-        toe = a + 0.14 * np.array([np.cos(knee - ankle), np.sin(knee - ankle), 0.0])
-        polys.append(_sliding_nodes(np.array([hip, k, a, toe]), 0.03, 0.0))
-    np.testing.assert_allclose(_pooled_lengths(polys, 3), [0.42, 0.40, 0.14], atol=0.015)
-    np.testing.assert_allclose(_pooled_lengths(polys, 1),
-                               np.median([np.linalg.norm(p[-1] - p[0]) for p in polys]))
-    assert np.all(_pooled_lengths([], 2) > 0) and np.all(_pooled_lengths([np.zeros((1, 3))], 2) < 1e-6)
-
-
-@pytest.mark.parametrize("bad", [np.zeros((1, 3)), np.zeros((4, 2)), np.zeros(3)])
-def test_corners_reject_bad_polyline(bad):
-    with pytest.raises(ValueError):
-        corners(bad, 2)
-
-
-def test_corners_of_a_polyline_far_longer_than_a_limb_stay_exact():
-    """A 20 m polyline (a root misplaced far off) is resampled coarsely, not into 1000 points
-    whose cubic corner search would need gigabytes."""
-    from reebkin.kin.chains import MAX_CORNER_SAMPLES
-
-    p = np.array([[0.0, 0, 0], [10.0, 0, 0], [10.0, 10.0, 0]])
-    np.testing.assert_allclose(corners(p, 2), p, atol=1e-9)
-    assert MAX_CORNER_SAMPLES ** 3 * 8 < 100e6
-
-
-def test_corners_of_short_polyline_interpolate():
-    p = np.array([[0.0, 0, 0], [0.001, 0, 0]])
-    got = corners(p, 3)
-    assert got.shape == (4, 3)
-    np.testing.assert_allclose(got[[0, -1]], p)
-
-
-def test_nearest_point_to_lines_recovers_hip():
-    hip = np.array([0.1, 0.9, 0.02])
-    angles = np.linspace(-0.5, 0.5, 7)
-    dirs = np.stack([np.zeros(7), -np.cos(angles), np.sin(angles)], axis=1)
-    # Points slid along each line by different amounts: the crossing does not care.
-    pts = hip + dirs * np.linspace(0.1, 0.3, 7)[:, None]
-    np.testing.assert_allclose(nearest_point_to_lines(pts, dirs), hip, atol=1e-9)
-    np.testing.assert_allclose(nearest_point_to_lines(pts, dirs, prior=hip + 0.05, weight=1e-6),
-                               hip, atol=1e-5)
-
-
-def test_nearest_point_to_parallel_lines_takes_prior_along_them():
-    pts = np.array([[0.0, 0, 0], [0.0, 1, 0]])
-    dirs = np.array([[0.0, 1, 0], [0.0, 1, 0]])
-    got = nearest_point_to_lines(pts, dirs, prior=np.array([0.3, 0.5, 0.0]), weight=1e-3)
-    assert got[1] == pytest.approx(0.5, abs=1e-6)
-    assert abs(got[0]) < 0.01
-
-
-def test_two_link_ik_keeps_lengths_and_reaches():
-    rng = np.random.default_rng(1)
-    root = rng.normal(size=(20, 3))
-    target = root + rng.normal(size=(20, 3)) * 0.3
-    hint = root + rng.normal(size=(20, 3))
-    bend, end = two_link_ik(root, target, 0.4, 0.35, hint)
-    np.testing.assert_allclose(np.linalg.norm(bend - root, axis=1), 0.4)
-    np.testing.assert_allclose(np.linalg.norm(end - bend, axis=1), 0.35)
-    reach = np.linalg.norm(target - root, axis=1) < 0.75
-    np.testing.assert_allclose(end[reach], target[reach], atol=1e-5)
-
-
-def test_two_link_ik_rejects_zero_length():
-    with pytest.raises(ValueError):
-        two_link_ik(np.zeros((1, 3)), np.ones((1, 3)), 0.0, 1.0, np.ones((1, 3)))
-
-
-def test_compass_walk_steps_exact_lengths_and_goes_on_straight():
-    p = np.array([[0.0, 0, 0], [0.0, -0.5, 0], [0.3, -0.9, 0]])
-    got = compass_walk(p, p[0], [0.3, 0.4, 0.5])
-    np.testing.assert_allclose(np.linalg.norm(np.diff(got, axis=0), axis=1), [0.3, 0.4, 0.5])
-    np.testing.assert_allclose(got[1], [0, -0.3, 0], atol=1e-9)
-    # The last joint lies beyond the polyline's end, on the line from the previous joint.
-    d1, d2 = p[-1] - got[2], got[3] - got[2]
-    assert np.linalg.norm(np.cross(d1, d2)) < 1e-9 and d1 @ d2 > 0
-
-
-def _star_graph(centre_low, centre_high, ends, per_chain=4):
-    """A tree: trunk low-high, head and arms from high, legs from low, nodes along each."""
-    nodes = [centre_low, centre_high]
-    edges = [(0, 1)]
-    end_index = {}
-    for b, tips in ends.items():
-        start = 0 if b.endswith("leg") else 1
-        prev = start
-        for p in tips:
-            nodes.append(p)
-            edges.append((prev, len(nodes) - 1))
-            prev = len(nodes) - 1
-        end_index[b] = prev
-    return np.array(nodes, dtype=np.float64), np.array(edges, dtype=np.int64), end_index
-
-
-def test_branch_paths_and_labels_on_star():
-    ends = {b: [np.array([k, -1.0, 0]), np.array([k, -2.0, 0])] for k, b in enumerate(FIVE)}
-    ends["head"] = [np.array([0.0, 2.0, 0]), np.array([0.0, 3.0, 0])]
-    nodes, edges, end_index = _star_graph(np.zeros(3), np.array([0.0, 1.0, 0]), ends)
-    paths = branch_paths(len(nodes), edges, end_index)
-    assert paths["trunk"].tolist() == [0, 1]
-    assert paths["left_leg"][0] == 0 and paths["head"][0] == 1
-    assert paths["right_leg"][-1] == end_index["right_leg"]
-    # A loop (an arm touching a leg): paths are shortest, the ends still reached.
-    looped = np.vstack([edges, [[2, 4]]])
-    lp = branch_paths(len(nodes), looped, end_index, nodes=nodes)
-    assert lp["trunk"].tolist() == [0, 1] and lp["head"][-1] == end_index["head"]
-    assert branch_paths(len(nodes) + 1, edges, end_index) is not None
-    cut = edges[edges[:, 1] != end_index["head"]]
-    assert branch_paths(len(nodes), cut, end_index) is None     # head end unreachable
-    labels = label_ends(nodes, edges, {b: nodes[i] + 0.01 for b, i in end_index.items()})
-    assert labels == end_index
-    assert label_ends(nodes, edges, {"head": nodes[0]}) is None
 
 
 def _walker(n_frames=15, *, hip=(0.0, 0.9, 0.1), thigh=0.42, shin=0.4, foot=0.12):
@@ -211,7 +34,7 @@ def _walker(n_frames=15, *, hip=(0.0, 0.9, 0.1), thigh=0.42, shin=0.4, foot=0.12
                 top = np.array([0.0, 1.38, z])
                 bend = top + 0.3 * np.array([np.sin(sw), -np.cos(sw), 0])
                 tip = bend + 0.3 * np.array([np.sin(sw + 0.4), -np.cos(sw + 0.4), 0])
-                pts = _sliding_nodes(np.array([top, bend, tip]), 0.05, rng.uniform(0.05, 0.1))
+                pts = sliding_nodes(np.array([top, bend, tip]), 0.05, rng.uniform(0.05, 0.1))
             else:
                 sign = 1 if b == "left_leg" else -1
                 h = np.array(hip) * [1, 1, sign]
@@ -220,12 +43,12 @@ def _walker(n_frames=15, *, hip=(0.0, 0.9, 0.1), thigh=0.42, shin=0.4, foot=0.12
                 knee = h + thigh * np.array([np.sin(sw), -np.cos(sw), 0])
                 ankle = knee + shin * np.array([np.sin(sw - knee_bend), -np.cos(sw - knee_bend), 0])
                 toe = ankle + foot * np.array([1.0, 0, 0])
-                pts = _sliding_nodes(np.array([h, knee, ankle, toe]), 0.05,
+                pts = sliding_nodes(np.array([h, knee, ankle, toe]), 0.05,
                                      rng.uniform(0.12, 0.17))
                 tr[b] = (h, knee, ankle)
             ends[b] = list(pts)
             tgt.append(pts[-1])
-        nodes, edges, _ = _star_graph(low, high, ends)
+        nodes, edges, _ = star_graph(low, high, ends)
         graphs.append((nodes, edges))
         targets.append(tgt)
         truth.append(tr)
@@ -303,23 +126,6 @@ def test_chain_structure_takes_missing_branch_from_model():
     np.testing.assert_allclose(helped.positions[:, arm], ref.positions[:, arm], atol=1e-9)
 
 
-def test_frame_branches_partial_labels_and_facing_from_spread():
-    nodes = np.array([[0.0, 0, 0], [0, 1, 0], [0, 2, 0], [1, 1, 0], [-1, 1, 0],
-                      [1, -1, 0], [-1, -1, 0]])
-    e = np.array([[0, 1], [1, 2], [1, 3], [1, 4], [0, 5], [0, 6]])
-    targets = nodes[[2, 3, 4, 5, 6]].copy()
-    targets[1] += [5.0, 0, 0]                                   # left arm's end far away
-    got = frame_branches(nodes, e, targets, max_distance=0.5)
-    assert "left_arm" not in got and got["trunk"].tolist() == [[0, 0, 0], [0, 1, 0]]
-    assert frame_branches(nodes, e, np.full((5, 3), np.nan)) is None
-    low, high = nodes[[0]], nodes[[1]]
-    fwd = facing_from_branches(low, high, [[got["left_leg"]]], [[got["right_leg"]]])
-    # Left (+x) and up (+y) make forward +z.
-    np.testing.assert_allclose(fwd, [[0.0, 0.0, 1.0]], atol=1e-12)
-    none = facing_from_branches(low, high, [[None]], [[got["right_leg"]]])
-    assert np.all(np.isnan(none))
-
-
 def test_chain_structure_facing_from_geometry_matches_given():
     graphs, targets, facing, truth = _walker()
     cs = chain_structure(graphs, targets, None)
@@ -339,17 +145,6 @@ def test_chain_structure_rejects_bad_options():
         chain_structure(graphs, targets, facing, n_links={"left_arm": 4})
     with pytest.raises(ValueError):
         chain_structure(graphs, targets[:2], facing)
-
-
-def test_trunk_frames_orthonormal_and_smooth_keeps_quadratic():
-    rng = np.random.default_rng(3)
-    rot = trunk_frames(rng.normal(size=(6, 3)), rng.normal(size=(6, 3)), rng.normal(size=(6, 3)))
-    np.testing.assert_allclose(np.einsum("fji,fjk->fik", rot, rot), np.tile(np.eye(3), (6, 1, 1)),
-                               atol=1e-12)
-    np.testing.assert_allclose(np.linalg.det(rot), 1.0)
-    t = np.arange(9.0)
-    np.testing.assert_allclose(smooth_tracks(t ** 2, window=7), t ** 2, atol=1e-9)
-    np.testing.assert_array_equal(smooth_tracks(t, window=1), t)
 
 
 def _graph(spine, ends, areas=None):
@@ -412,7 +207,7 @@ def _bender(n_frames=16, bend=1.2, *, hand=None, arms_out=False):
                     wrist = elbow + 0.26 * (rot @ (np.array(out) + [0.3, 0.0, 0.0])) / np.linalg.norm(
                         np.array(out) + [0.3, 0.0, 0.0])
                     offset = 0.0
-                pts = _sliding_nodes(np.array([sh, elbow, wrist]), 0.05, offset)
+                pts = sliding_nodes(np.array([sh, elbow, wrist]), 0.05, offset)
                 tr[b] = (sh, elbow, wrist)
                 if hand is not None:
                     d = (wrist - elbow) / 0.26
@@ -423,7 +218,7 @@ def _bender(n_frames=16, bend=1.2, *, hand=None, arms_out=False):
                 sw = 0.5 * np.sin(phase + (0 if sign > 0 else np.pi))
                 knee = hip + 0.42 * np.array([np.sin(sw), -np.cos(sw), 0])
                 ankle = knee + 0.4 * np.array([np.sin(sw - 0.5), -np.cos(sw - 0.5), 0])
-                pts = _sliding_nodes(np.array([hip, knee, ankle]), 0.05, rng.uniform(0.1, 0.15))
+                pts = sliding_nodes(np.array([hip, knee, ankle]), 0.05, rng.uniform(0.1, 0.15))
                 tr[b] = (hip, knee, ankle)
             ends[b] = list(pts)
         graphs.append(_graph(spine, ends, areas if hand is not None else None))
@@ -455,51 +250,6 @@ def test_split_trunk_recovers_shoulders_of_bending_thorax():
                              axis=2)
     np.testing.assert_allclose(lengths, np.broadcast_to(split.lengths[1:], lengths.shape),
                                atol=1e-9)
-
-
-def test_trunk_frames_from_lateral_are_right_handed_and_square_to_it():
-    rng = np.random.default_rng(4)
-    low, high, lat = (rng.normal(size=(5, 3)) for _ in range(3))
-    rot = trunk_frames(low, high, np.zeros((5, 3)), lateral=lat)
-    np.testing.assert_allclose(rot @ np.transpose(rot, (0, 2, 1)), np.broadcast_to(np.eye(3),
-                                                                                 (5, 3, 3)),
-                               atol=1e-12)
-    np.testing.assert_allclose(np.linalg.det(rot), 1.0)
-    up = (high - low) / np.linalg.norm(high - low, axis=1, keepdims=True)
-    np.testing.assert_allclose(rot[:, :, 1], up)
-    # The left axis is the lateral hint made square to the trunk.
-    assert np.all(np.sum(rot[:, :, 0] * lat, axis=1) > 0)
-    np.testing.assert_allclose(np.sum(rot[:, :, 0] * up, axis=1), 0.0, atol=1e-12)
-
-
-@pytest.mark.parametrize("spacing,wrist_at", [(0.03, 0.09), (0.04, 0.08), (0.02, 0.04)])
-def test_wrist_arc_at_narrowing_before_hand(spacing, wrist_at):
-    n = 12
-    p = np.c_[np.arange(n) * spacing, 0.1 * np.arange(n) * spacing, np.zeros(n)]
-    k = n - 1 - int(round(wrist_at / spacing))
-    areas = np.full(n, 6.0)
-    areas[k], areas[k + 1:] = 3.0, 5.0
-    areas[-1] = 1.0                                     # the end node is a small tip
-    back = np.sum(np.linalg.norm(np.diff(p[k:], axis=0), axis=1))
-    assert wrist_arc(p, areas) == pytest.approx(back)
-
-
-@pytest.mark.parametrize("areas", [np.arange(8.0)[::-1],          # widening to the end only
-                                   np.full(8, 2.0),                # flat: no strict minimum
-                                   np.r_[6, 3, 6, 6, 6, 6, 6, 1.0]])  # narrowing beyond reach
-def test_wrist_arc_none(areas):
-    p = np.c_[np.arange(8) * 0.04, np.zeros((8, 2))]
-    assert np.isnan(wrist_arc(p, areas))
-
-
-@pytest.mark.parametrize("p,areas", [(np.zeros((3, 3)), np.zeros(2)),
-                                     (np.zeros((1, 3)), np.zeros(1))])
-def test_wrist_arc_degenerate(p, areas):
-    if len(areas) != len(p):
-        with pytest.raises(ValueError):
-            wrist_arc(p, areas)
-    else:
-        assert np.isnan(wrist_arc(p, areas))
 
 
 @pytest.mark.parametrize("wrist", ["area", "fraction"])
@@ -584,7 +334,7 @@ def test_symmetric_mirrors_hips_and_shares_lengths():
 
 @pytest.mark.parametrize("wrist", ["none", "area"])
 def test_arm_split_keeps_human_ratio(wrist):
-    from reebkin.kin.chains import ARM_RATIO, ARM_RATIO_RANGE
+    from reebkin.kin.linklengths import ARM_RATIO, ARM_RATIO_RANGE
 
     graphs, targets, facing, _ = _bender(hand=0.08 if wrist == "area" else None)
     cs = chain_structure(graphs, targets, facing, trunk="split", wrist=wrist, arm_split=True)
@@ -599,16 +349,16 @@ def test_arm_split_keeps_human_ratio(wrist):
 
 
 def test_arm_split_outside_range_takes_anthropometric_ratio(monkeypatch):
-    import reebkin.kin.chains as chains
+    import reebkin.kin.linklengths as linklengths
 
     graphs, targets, facing, _ = _bender()
     plain = chain_structure(graphs, targets, facing, trunk="split")
-    monkeypatch.setattr(chains, "ARM_RATIO_RANGE", (5.0, 6.0))   # no real arm is inside
+    monkeypatch.setattr(linklengths, "ARM_RATIO_RANGE", (5.0, 6.0))   # no real arm is inside
     cs = chain_structure(graphs, targets, facing, trunk="split", arm_split=True)
     idx = {n: j for j, n in enumerate(cs.names)}
     for side in ("left", "right"):
         upper, fore = cs.lengths[idx[f"{side}_elbow"]], cs.lengths[idx[f"{side}_arm_end"]]
-        np.testing.assert_allclose(upper / fore, chains.ARM_RATIO)
+        np.testing.assert_allclose(upper / fore, linklengths.ARM_RATIO)
         np.testing.assert_allclose(upper + fore, plain.lengths[idx[f"{side}_elbow"]]
                                    + plain.lengths[idx[f"{side}_arm_end"]])
     assert any("outside" in n for n in cs.notes)
@@ -646,7 +396,7 @@ def test_spine_joints_at_equal_shares_of_trunk_path(count, shares):
     """The bender's trunk path runs 0.3 m up from the pelvis node to the chest, then 0.3 m up
     its bending thorax to the neck node: each spine joint sits at its share of that path (to
     within the ~1 mm the pelvis frame's axis, fitted to resampled points, tilts)."""
-    from reebkin.kin.chains import SPINE_NAMES
+    from reebkin.kin.body import SPINE_NAMES
 
     graphs, targets, facing, _ = _bender()
     cs = chain_structure(graphs, targets, facing, trunk="split", spine_joints=count)

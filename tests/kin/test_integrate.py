@@ -13,8 +13,7 @@ from reebkin.cli import main
 from reebkin.errors import ReebkinError
 from reebkin.kin.cluster import ClusterParams, piecewise_structure
 from reebkin.kin.integrate import (IntegrateParams, bvh_pose, carry_points, choose_branches,
-                                   export_bvh, fk_deviation, integrate_structures,
-                                   minimal_rotation)
+                                   export_bvh, fk_deviation, integrate_structures)
 from reebkin.mocap.skeleton import forward_kinematics
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -113,18 +112,6 @@ def test_bvh_pose_branching_joint_is_exact_and_length_changes_show():
     sk, root, rot, index = bvh_pose(names, parents, stretched)
     gap = np.linalg.norm(forward_kinematics(sk, root, rot)[0][:, index] - stretched, axis=2)
     assert 0.005 < gap.max() < 0.011
-
-
-def test_minimal_rotation_known_answers():
-    rng = np.random.default_rng(1)
-    u, v = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
-    r = minimal_rotation(u, v)
-    np.testing.assert_allclose(np.einsum("nab,nb->na", r, u / np.linalg.norm(u, axis=1)[:, None]),
-                               v / np.linalg.norm(v, axis=1)[:, None], atol=1e-12)
-    np.testing.assert_allclose(np.linalg.det(r), 1.0, atol=1e-12)
-    flip = minimal_rotation(np.array([0, 0, 1.0]), np.array([0, 0, -1.0]))
-    np.testing.assert_allclose(flip @ [0, 0, 1.0], [0, 0, -1.0], atol=1e-12)
-    np.testing.assert_allclose(minimal_rotation(u[:1], u[:1])[0], np.eye(3), atol=1e-12)
 
 
 def test_carry_points_follows_a_rotating_edge():

@@ -16,15 +16,15 @@ import numpy as np
 from ..atomic import write_json
 from ..errors import ReebkinError
 from ..params import param
+from .body import BRANCHES
+from .laterality import left_axis, order_left_right
+from .rigid import kabsch, node_velocities
 
 __all__ = ["ClusterParams", "PiecewiseStructure", "node_velocities", "velocity_correlation",
            "distance_variation", "cluster_segments", "label_branches", "piecewise_structure",
            "save_structure", "load_structure", "segment_chains", "BRANCHES"]
 
 log = logging.getLogger(__name__)
-
-#: Branch names of a human structure; extra end-points get ``extra_<k>``.
-BRANCHES = ("trunk", "head", "left_arm", "right_arm", "left_leg", "right_leg")
 
 # A node whose velocity sum of squared deviations per sample is below this
 # ((m/frame)^2) has no motion to correlate: r of Eq 10 is undefined for it.
@@ -35,9 +35,6 @@ MIN_TRAVEL_M = 0.05
 # Weight of the pull towards the boundary point in the rotation-centre least
 # squares: fixes the component along a hinge axis, which the motion cannot.
 CENTRE_REGULARISATION = 1e-3
-# A segment whose nodes spread less than this share across their main line is a
-# line, whose rotation about itself is unobservable.
-COLLINEAR = 1e-2
 _MIN_FRAMES = 3
 _JOINTS = ("boundary", "rotation_centre", "cut_midpoint")
 _FACINGS = ("motion", "+x", "-x", "+z", "-z")
@@ -144,32 +141,6 @@ class PiecewiseStructure:
                 lengths[:, j] = np.linalg.norm(self.joint_positions[:, j] - self.joint_positions[:, p],
                                                axis=1)
         return lengths
-
-
-def node_velocities(frames, positions):
-    """Finite-difference velocities of the nodes.
-
-    Parameters
-    ----------
-    frames : (T,) int64
-    positions : (T, n, 3) float64
-
-    Returns
-    -------
-    (T-1, n, 3) float64
-        Forward differences divided by the frame step (metres per frame).
-
-    Examples
-    --------
-    >>> p = np.zeros((3, 1, 3)); p[:, 0, 0] = [0.0, 1.0, 3.0]
-    >>> node_velocities(np.array([0, 1, 3]), p)[:, 0, 0]
-    array([1., 1.])
-    """
-    frames = np.asarray(frames, dtype=np.float64)
-    step = np.diff(frames)
-    if np.any(step <= 0):
-        raise ReebkinError("fit frames are not strictly increasing; re-run the fit stage")
-    return np.diff(np.asarray(positions, dtype=np.float64), axis=0) / step[:, None, None]
 
 
 def velocity_correlation(velocities, edges):
@@ -427,7 +398,8 @@ def label_branches(positions, edges, *, facing):
     -----
     End-points are the degree-1 nodes. Over the interval the highest one is
     the head, the two lowest are the feet, the next two below the head the
-    hands; left is ``up x facing`` (Y up, right-handed). A branch is the chain
+    hands; left is ``up x facing`` (Y up, right-handed;
+    :func:`reebkin.kin.laterality.left_axis`). A branch is the chain
     from its end-point up to (not including) the first branch node.
 
     Examples
@@ -443,19 +415,18 @@ def label_branches(positions, edges, *, facing):
     deg = _degrees(n, edges)
     ends = np.flatnonzero(deg == 1)
     mean = np.nanmean(positions, axis=0)
-    left = np.cross([0.0, 1.0, 0.0], facing)
-    left /= max(np.linalg.norm(left), 1e-12)
+    left = left_axis(facing)
     by_height = ends[np.argsort(-mean[ends, 1], kind="stable")].tolist()
     names = {}
     if len(by_height) >= 2:
         feet = by_height[-2:]
         by_height = by_height[:-2]
-        names.update(zip(("left_leg", "right_leg"), sorted(feet, key=lambda e: -mean[e] @ left)))
+        names.update(zip(("left_leg", "right_leg"), order_left_right(mean, feet, left)))
     if len(by_height) % 2 == 1 or len(by_height) >= 3:
         names["head"] = by_height.pop(0)
     if len(by_height) >= 2:
         hands = by_height[:2]
-        names.update(zip(("left_arm", "right_arm"), sorted(hands, key=lambda e: -mean[e] @ left)))
+        names.update(zip(("left_arm", "right_arm"), order_left_right(mean, hands, left)))
         by_height = by_height[2:]
     for k, e in enumerate(by_height):
         names[f"extra_{k + 1}"] = e
@@ -614,35 +585,6 @@ def _segment_branch(nodes, node_branch):
     return limbs[0] if 2 * n_limb > len(nodes) else "trunk"
 
 
-def _kabsch(src, dst):
-    """Rotations R (T,3,3) and translations t (T,3) with dst[t] ~ R[t] src + t[t].
-
-    `src` (m, 3) is one frame's points, `dst` (T, m, 3) the same points per frame.
-    """
-    cs, cd = src.mean(axis=0), dst.mean(axis=1)
-    _, spread, axes = np.linalg.svd(src - cs)
-    if len(src) < 3 or spread[1] <= COLLINEAR * spread[0]:
-        # A chain of nodes on one line: its twist about the line is unobservable, so take
-        # the least rotation that turns the line (the limb keeps its parent's twist).
-        from .integrate import minimal_rotation   # here: integrate imports this module
-
-        line = axes[0]
-        centred = dst - cd[:, None]
-        moved = np.linalg.svd(centred)[2][:, 0]                     # (T, 3)
-        along = np.einsum("tmk,m->tk", centred, (src - cs) @ line)
-        moved *= np.where(np.sum(moved * along, axis=1) >= 0, 1.0, -1.0)[:, None]
-        rot = minimal_rotation(np.broadcast_to(line, moved.shape), moved)
-    else:
-        u, _, vt = np.linalg.svd(np.einsum("mi,tmj->tij", src - cs, dst - cd[:, None]))
-        v = np.swapaxes(vt, 1, 2)
-        d = np.sign(np.linalg.det(v @ np.swapaxes(u, 1, 2)))
-        d[d == 0] = 1.0
-        fix = np.tile(np.eye(3), (len(dst), 1, 1))
-        fix[:, 2, 2] = d
-        rot = v @ fix @ np.swapaxes(u, 1, 2)
-    return rot, cd - rot @ cs
-
-
 def _boundary_joint(positions, seg_a, seg_b, cut):
     """Boundary node of the cut edges that moves most rigidly with both segments."""
     candidates = sorted({int(c) for c in cut.ravel()})
@@ -670,8 +612,8 @@ def _rotation_centre(positions, seg_a, seg_b, guess):
     pa, pb = positions[:, seg_a], positions[:, seg_b]
     if len(seg_a) < 2 or len(seg_b) < 2:
         return None
-    ra, ta = _kabsch(pa[0], pa)
-    rb, tb = _kabsch(pb[0], pb)
+    ra, ta = kabsch(pa[0], pa)
+    rb, tb = kabsch(pb[0], pb)
     lam = CENTRE_REGULARISATION
     a = np.vstack([(ra - rb).reshape(-1, 3), lam * np.eye(3)])
     b = np.concatenate([(tb - ta).ravel(), lam * guess])

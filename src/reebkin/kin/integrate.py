@@ -15,8 +15,17 @@ import numpy as np
 
 from ..atomic import atomic_path, write_json
 from ..errors import ReebkinError
-from ..params import param
-from .cluster import BRANCHES
+from .articulation import impose_lengths
+from .body import BRANCHES, FIVE, PELVIS_BRANCHES, THORAX_BRANCHES, end_joint, rigid_groups
+from .chains import chain_structure
+from .integrate_params import METHODS as _METHODS
+from .integrate_params import POSE_FITS as _POSE_FITS
+from .integrate_params import TRUNKS as _TRUNKS
+from .integrate_params import IntegrateParams, chain_options
+from .laterality import is_mirrored
+from .rigid import COLLINEAR, kabsch, minimal_rotation
+from .shapefit import fit_volumes
+from .tracks import smooth_tracks
 
 __all__ = ["IntegrateParams", "KinematicStructure", "choose_branches", "carry_points", "human_trunk",
            "snap_to_graph",
@@ -33,114 +42,9 @@ END_SITE_SHARE = 0.1
 BVH_TOLERANCE = 1e-3
 # Segments whose doubt about a carried point differs by less than this (m) are averaged.
 DOUBT_TIE = 1e-3
-_TRUNKS = ("piecewise", "human")
-_METHODS = ("paper", "chains")
-_FIVE = ("head", "left_arm", "right_arm", "left_leg", "right_leg")
 # Intervals whose travel directions agree within this angle (deg) walk straight: their travel
 # gives the facing of method 'chains'; otherwise the body's own left-right spread does.
 TRAVEL_AGREEMENT_DEG = 30.0
-#: Branches whose first joints define the pelvis and the thorax of the 'human' trunk.
-_PELVIS = ("left_leg", "right_leg")
-_THORAX = ("left_arm", "right_arm")
-_POSE_FITS = ("none", "volume")
-_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
-
-
-@dataclasses.dataclass(frozen=True)
-class IntegrateParams:
-    """Integration of the piecewise kinematic structures over all frames (Sec 2.5)."""
-
-    constant_lengths: bool = param(True, "Place every joint at its link's mean length from its "
-                                   "parent (directions kept), so the structure is rigid and "
-                                   "skeleton.bvh reproduces joints.parquet; false keeps the "
-                                   "carried positions (the BVH then deviates by the length "
-                                   "changes).")
-    trunk: str = param("piecewise", "Trunk joints: 'piecewise' keeps those of the most detailed "
-                       "interval, every branch hung from its nearest one (paper); 'human' "
-                       "replaces them by a pelvis at the mean of the legs' first joints, a "
-                       "thorax at the mean of the arms' first joints and a spine joint halfway, "
-                       "legs hung from the pelvis, arms and head from the thorax (branch points "
-                       "(4,3) of Sec 2.3 (ii)).", choices=_TRUNKS)
-    snap: bool = param(False, "Move every joint, frame by frame, to the nearest point of that "
-                       "frame's own Reeb graph (its edges at the fitted level), keeping the "
-                       "links inside the body; needs the graphs (reebkin integrate --graphs). "
-                       "Applied before constant_lengths.")
-    method: str = param("chains", "'paper': the most detailed piecewise structure per branch, "
-                        "carried over all frames (Sec 2.5); 'chains': a compact structure "
-                        "(pelvis, chest (and spine joints), neck, (head,) head end, "
-                        "shoulder/elbow/wrist/hand end, "
-                        "hip/knee/ankle/foot end) with constant link lengths, fitted to each "
-                        "frame's own Reeb graph at chain_level (needs --graphs); trunk, snap and "
-                        "constant_lengths are then unused.", choices=_METHODS)
-    chain_level: int = param(5, "Reeb graph level whose nodes give each frame's branch "
-                             "polylines (method 'chains'); the finest level stored is used when "
-                             "it is deeper.", minimum=0)
-    chain_smooth: int = param(7, "Savitzky-Golay window (frames, odd) over the trunk frames, "
-                              "chain corners and end-points before the constant-length fit "
-                              "(method 'chains'); 0 or 1: none.", minimum=0)
-    chain_placement: str = param("compass", "Per-frame joints of a chain (method 'chains'): "
-                                 "'compass' steps the fixed link lengths along the frame's "
-                                 "branch polyline; 'ik' a two-link inverse kinematics towards "
-                                 "the polyline's corners.", choices=("compass", "ik"))
-    chain_trunk: str = param("rigid", "Trunk of method 'chains': 'rigid' one trunk frame per "
-                             "frame (pelvis node to neck node) holds hips, shoulders, chest and "
-                             "neck; 'split' a pelvis frame "
-                             "(lower half of the trunk path) holds the hips and a thorax frame "
-                             "(its upper half, square to the pelvis's left) the shoulders and "
-                             "neck, joined at the chest (a body bending forward); 'thorax' the "
-                             "rigid frame for the hips, the thorax frame above.",
-                             choices=("rigid", "split", "thorax"))
-    chain_wrist: str = param("area", "Hand link of method 'chains': 'none' the arm ends at the "
-                             "hand's end node; 'area' a wrist where the level-set areas narrow "
-                             "before the hand widens (median over the frames); 'fraction' a "
-                             "wrist at an anthropometric share of the arm before its end.",
-                             choices=("none", "area", "fraction"))
-    chain_refine: bool = param(True, "Method 'chains': move each frame's joints together onto "
-                               "its branch polylines by least squares (links keep their lengths, "
-                               "pelvis and thorax their shapes), so a trunk bending or twisting "
-                               "carries the hips and shoulders with it.")
-    chain_symmetric: bool = param(True, "Method 'chains': a body symmetric left to right (hips "
-                                  "and shoulders mirrored in the trunk frame, left and right "
-                                  "limbs sharing their link lengths).")
-    chain_arm_split: bool = param(True, "Method 'chains': an arm whose upper arm / forearm ratio "
-                                  "is outside the human range 0.8-1.6 (its bend seldom seen) is "
-                                  "split at the anthropometric ratio 1.27 (Winter 2009).")
-    chain_missing_arm: str = param("surface", "Method 'chains': an arm a frame's own Reeb graph does "
-                                   "not show (touching the torso) is read off the deformed model "
-                                   "('model') or interpolated in time from the frames that show "
-                                   "it ('interpolate'); 'surface' (needs chain_refine): "
-                                   "interpolated, then, where it hangs in the nearest frames "
-                                   "that show it, fitted to its centre line traced down the "
-                                   "side of the frame's surface mesh.",
-                                   choices=("model", "interpolate", "surface"))
-    chain_spine_joints: int = param(3, "Method 'chains': trunk joints between the pelvis and the "
-                                    "neck: 1 the chest (the trunk path's middle); 2 also a "
-                                    "spine joint a quarter up the path; 3 also an upper chest "
-                                    "three quarters up (the "
-                                    "shoulders hang from the last; with chain_refine the spine "
-                                    "bends between the pelvis and the thorax).", minimum=1,
-                                    maximum=3)
-    chain_head: str = param("narrowing", "Method 'chains': 'none' the head is one link from the neck "
-                            "to the head end; 'narrowing' a head joint splits it where the "
-                            "level-set areas of the head branch narrow (the neck).",
-                            choices=("none", "narrowing"))
-    chain_end_weight: float = param(1.0, "Method 'chains' with chain_refine: weight of a branch's "
-                                    "end node in the per-frame fit, against one of its branch "
-                                    "points (the square root of its residual's weight; "
-                                    "reebkin.kin.refine.RefineWeights.ends): 1 weighs it as one "
-                                    "branch point, more pulls the limb's end joint to it.",
-                                    minimum=0.0)
-    chain_pose_fit: str = param("none", "Method 'chains': 'none' keeps each frame's joints as "
-                                "read off its Reeb graph; 'volume' then fits them, frame by "
-                                "frame, into the frame's own visual hull (bones inside it by a "
-                                "share of their learnt thickness, every hull voxel explained by "
-                                "a bone, end joints at the own graph's end nodes, continuity in "
-                                "time; reebkin.kin.shapefit), so that a limb the graph lost is "
-                                "still placed in the body; needs the hulls (reebkin integrate "
-                                "--hulls).", choices=_POSE_FITS)
-    bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
-    bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
-                                  exclusive_minimum=0.0)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -225,47 +129,6 @@ def choose_branches(structures):
     return chosen
 
 
-def minimal_rotation(u, v):
-    """Rotation of least angle taking direction `u` onto direction `v`.
-
-    Parameters
-    ----------
-    u, v : (..., 3) float64
-        Non-zero vectors (normalised here).
-
-    Returns
-    -------
-    (..., 3, 3) float64
-        ``R @ u/|u| == v/|v|``; for opposite vectors a half turn about an axis
-        perpendicular to `u`.
-
-    Examples
-    --------
-    >>> R = minimal_rotation(np.array([1.0, 0, 0]), np.array([0.0, 2, 0]))
-    >>> np.round(R @ [1.0, 0, 0], 12) + 0.0
-    array([0., 1., 0.])
-    """
-    u = np.asarray(u, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    u = u / np.maximum(np.linalg.norm(u, axis=-1, keepdims=True), _TINY)
-    v = v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), _TINY)
-    k = np.cross(u, v)
-    c = np.sum(u * v, axis=-1)
-    kx = np.zeros(k.shape[:-1] + (3, 3))
-    kx[..., 0, 1], kx[..., 0, 2], kx[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
-    kx[..., 1, 0], kx[..., 2, 0], kx[..., 2, 1] = k[..., 2], -k[..., 1], k[..., 0]
-    opposite = c < -1.0 + 1e-9
-    scale = 1.0 / np.where(opposite, 1.0, 1.0 + c)
-    rot = np.eye(3) + kx + (kx @ kx) * scale[..., None, None]
-    if np.any(opposite):
-        uo = u[opposite]
-        helper = np.eye(3)[np.argmin(np.abs(uo), axis=-1)]
-        axis = np.cross(uo, helper)
-        axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
-        rot[opposite] = 2.0 * axis[..., :, None] * axis[..., None, :] - np.eye(3)
-    return rot
-
-
 def _anchor(points, nodes, edges):
     """Nearest edge, position along it and residual of each point."""
     qa, qb = nodes[edges[:, 0]], nodes[edges[:, 1]]
@@ -308,8 +171,6 @@ def _rigid_follow(track, nodes, point, ref):
     the point's distance from their line when they lie on one (the line's
     twist, hence where a point off it goes, is unobservable).
     """
-    from .cluster import COLLINEAR, _kabsch
-
     sub = track[:, nodes]
     centre = sub[ref].mean(axis=0)
     _, spread, axes = np.linalg.svd(sub[ref] - centre)
@@ -318,7 +179,7 @@ def _rigid_follow(track, nodes, point, ref):
         off = point - centre
         doubt = float(np.linalg.norm(off - (off @ axes[0]) * axes[0])) if len(nodes) > 1 else \
             float(np.linalg.norm(off))
-    rot, shift = _kabsch(sub[ref], sub)
+    rot, shift = kabsch(sub[ref], sub)
     return rot @ point + shift, doubt
 
 
@@ -597,13 +458,13 @@ def _prune_trunk_leaves(names, parents, branches, source, positions, notes):
 
 
 def _end_tracks(structures):
-    """Per interval the (T_k, 5, 3) end-points in the order of :data:`_FIVE` (NaN if absent)."""
+    """Per interval the (T_k, 5, 3) end-points in the order of :data:`FIVE` (NaN if absent)."""
     out = []
     for s in structures:
         t = np.full((len(s.frames), 5, 3), np.nan)
-        for i, b in enumerate(_FIVE):
-            if f"{b}_end" in s.joint_names:
-                t[:, i] = s.joint_positions[:, s.joint_names.index(f"{b}_end")]
+        for i, b in enumerate(FIVE):
+            if end_joint(b) in s.joint_names:
+                t[:, i] = s.joint_positions[:, s.joint_names.index(end_joint(b))]
         out.append(t)
     return out
 
@@ -672,11 +533,11 @@ def _travel_facing(structures, perms, frames):
     """
     # A left-right swap of an interval swaps both pairs (its facing was reversed); anything
     # else (an arm taken for a leg) leaves its travel meaningless here.
-    if any(p[1] not in (1, 2) or p[3] not in (3, 4) or (p[1] == 2) != (p[3] == 4)
-           for p in perms):
+    mirrored = [is_mirrored(p) for p in perms]
+    if any(m is None for m in mirrored):
         return None
-    facing = np.array([(-1.0 if p[1] == 2 else 1.0) * np.asarray(s.facing, dtype=np.float64)
-                       for s, p in zip(structures, perms)])
+    facing = np.array([(-1.0 if m else 1.0) * np.asarray(s.facing, dtype=np.float64)
+                       for s, m in zip(structures, mirrored)])
     if any(any("facing" in n and "assumed" in n for n in s.notes) for s in structures):
         return None
     if np.min(facing @ facing.T) < np.cos(np.radians(TRAVEL_AGREEMENT_DEG)):
@@ -687,8 +548,6 @@ def _travel_facing(structures, perms, frames):
 
 def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
     """Method 'chains': the compact constant-length structure of :mod:`reebkin.kin.chains`."""
-    from .chains import chain_structure
-
     if params.chain_pose_fit not in _POSE_FITS:
         raise ValueError(f"chain_pose_fit must be one of {_POSE_FITS}, not "
                          f"{params.chain_pose_fit!r}")
@@ -705,7 +564,7 @@ def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
         if not params.chain_refine:
             raise ReebkinError("integrate.chain_missing_arm 'surface' needs "
                                "integrate.chain_refine: true; or use 'interpolate'")
-    missing = [b for b in _FIVE if not any(f"{b}_end" in s.joint_names for s in structures)]
+    missing = [b for b in FIVE if not any(end_joint(b) in s.joint_names for s in structures)]
     if missing:
         raise ReebkinError(f"integrate.method 'chains': no interval labels branch(es) {missing}; "
                            "check the cluster stage's notes (five end-points needed)")
@@ -731,15 +590,8 @@ def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
         t = int(np.argmin(np.abs(np.asarray(fits[k][0]) - f)))
         model.append((np.asarray(fits[k][1])[t], np.asarray(fits[k][2])))
     facing = _travel_facing(structures, perms, frames)
-    cs = chain_structure(graphs, targets, facing, fallback=model,
-                         smooth_window=params.chain_smooth, placement=params.chain_placement,
-                         trunk=params.chain_trunk, wrist=params.chain_wrist,
-                         refine=params.chain_refine, symmetric=params.chain_symmetric,
-                         arm_split=params.chain_arm_split,
-                         missing_arm=params.chain_missing_arm,
-                         spine_joints=params.chain_spine_joints, head=params.chain_head,
-                         end_weight=params.chain_end_weight,
-                         surfaces=surfaces)
+    cs = chain_structure(graphs, targets, facing, fallback=model, surfaces=surfaces,
+                         **chain_options(params))
     positions = cs.positions
     notes = cs.notes
     if params.chain_pose_fit == "volume":
@@ -762,25 +614,19 @@ def _volume_fit(cs, volumes, smooth_window):
     joint, hips) and the thorax (last spine joint, neck, shoulders) keep
     their shapes, as in the chains refinement.
     """
-    from .chains import smooth_tracks
-    from .refine import impose_lengths
-    from .shapefit import fit_volumes
-
     index = {n: j for j, n in enumerate(cs.names)}
     n_frames, n_joints = cs.positions.shape[:2]
     targets = np.full((n_frames, n_joints, 3), np.nan)
     shown = {}
-    for i, b in enumerate(_FIVE):
-        end = index.get("head_end" if b == "head" else f"{b}_end")
+    for i, b in enumerate(FIVE):
+        end = index.get(end_joint(b))
         if end is not None and cs.own_ends is not None:
             targets[:, end] = cs.own_ends[:, i]
             shown[b] = np.all(np.isfinite(cs.own_ends[:, i]), axis=1)
     observed = np.stack([shown.get(b, cs.valid) for b in cs.branches], axis=1)
     trunk = [n for n, b in zip(cs.names, cs.branches) if b == "trunk"]
     spine = trunk[1:-1] or trunk[:1]
-    groups = [[index[n] for n in g if n in index]
-              for g in (("pelvis", spine[0], "left_hip", "right_hip"),
-                        (spine[-1], "neck", "left_shoulder", "right_shoulder"))]
+    groups = [[index[n] for n in g if n in index] for g in rigid_groups(spine)]
     fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, end_targets=targets,
                             observed=observed, rigid_groups=groups)
     if smooth_window:
@@ -868,13 +714,13 @@ def human_trunk(names, parents, branches, source, positions, notes=None):
     for j, b in enumerate(branches):
         if b != "trunk" and (parents[j] < 0 or branches[parents[j]] != b):
             first.setdefault(b, j)
-    if not all(b in first for b in _PELVIS + _THORAX):
+    if not all(b in first for b in PELVIS_BRANCHES + THORAX_BRANCHES):
         if notes is not None:
             notes.append(f"trunk 'human' needs both legs and both arms, found {sorted(first)}: "
                          "piecewise trunk kept")
         return tuple(names), parents, tuple(branches), np.asarray(source), positions
-    pelvis = positions[:, [first[b] for b in _PELVIS]].mean(axis=1)
-    thorax = positions[:, [first[b] for b in _THORAX]].mean(axis=1)
+    pelvis = positions[:, [first[b] for b in PELVIS_BRANCHES]].mean(axis=1)
+    thorax = positions[:, [first[b] for b in THORAX_BRANCHES]].mean(axis=1)
     core = [pelvis, 0.5 * (pelvis + thorax), thorax]
     keep = [j for j in range(len(names)) if j not in trunk]
     index = {j: 3 + i for i, j in enumerate(keep)}
@@ -883,15 +729,15 @@ def human_trunk(names, parents, branches, source, positions, notes=None):
         b = branches[j]
         if j != first.get(b):
             new_parents.append(index[int(parents[j])])
-        elif b in _PELVIS:
+        elif b in PELVIS_BRANCHES:
             new_parents.append(0)
-        elif b in _THORAX or b == "head":
+        elif b in THORAX_BRANCHES or b == "head":
             new_parents.append(2)
         else:
             gap = [np.linalg.norm(c - positions[:, j], axis=1).mean() for c in core]
             new_parents.append(int(np.argmin(gap)))
     src = np.asarray(source)
-    trunk_src = int(src[sorted(trunk)[0]]) if trunk else int(src[first[_PELVIS[0]]])
+    trunk_src = int(src[sorted(trunk)[0]]) if trunk else int(src[first[PELVIS_BRANCHES[0]]])
     return (("pelvis", "spine", "thorax") + tuple(names[j] for j in keep),
             np.array(new_parents, dtype=np.int64),
             ("trunk",) * 3 + tuple(branches[j] for j in keep),
