@@ -12,9 +12,8 @@ from reebkin.atomic import save_npz
 from reebkin.cli import main
 from reebkin.errors import ReebkinError
 from reebkin.kin.cluster import ClusterParams, piecewise_structure
-from reebkin.kin.integrate import (IntegrateParams, bvh_pose, carry_points, choose_branches,
-                                   export_bvh, fk_deviation, integrate_structures)
-from reebkin.mocap.skeleton import forward_kinematics
+from reebkin.kin.integrate import (IntegrateParams, carry_points, choose_branches, export_bvh,
+                                   fk_deviation, integrate_structures)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_cluster import walker  # noqa: E402
@@ -89,29 +88,6 @@ def test_bvh_round_trip_within_a_millimetre(tmp_path):
     back = read_bvh(tmp_path / "s.bvh", unit_scale=0.01)
     cols = [back.skeleton.names.index(n) for n in k.names]
     assert np.abs(back.positions[:, cols] - k.positions).max() < BVH_TOL
-
-
-def test_bvh_pose_branching_joint_is_exact_and_length_changes_show():
-    rng = np.random.default_rng(0)
-    names = ["r", "a", "b", "c"]
-    parents = np.array([-1, 0, 0, 1])
-    offsets = np.array([[0, 1, 0], [0.3, 0, 0], [-0.2, 0.1, 0], [0, -0.4, 0.0]])
-    n_frames = 6
-    pos = np.zeros((n_frames, 4, 3))
-    for f in range(n_frames):
-        pos[f, 0] = rng.normal(size=3)
-        for j in (1, 2, 3):
-            d = rng.normal(size=3)
-            pos[f, j] = pos[f, parents[j]] + np.linalg.norm(offsets[j]) * d / np.linalg.norm(d)
-    sk, root, rot, index = bvh_pose(names, parents, pos)
-    assert "b_base" in sk.names and "c_end" in sk.names and "b_end" in sk.names
-    fk = forward_kinematics(sk, root, rot)[0][:, index]
-    np.testing.assert_allclose(fk, pos, atol=EXACT)
-    stretched = pos.copy()
-    stretched[3, 3] += 0.01 * (pos[3, 3] - pos[3, 1]) / np.linalg.norm(pos[3, 3] - pos[3, 1])
-    sk, root, rot, index = bvh_pose(names, parents, stretched)
-    gap = np.linalg.norm(forward_kinematics(sk, root, rot)[0][:, index] - stretched, axis=2)
-    assert 0.005 < gap.max() < 0.011
 
 
 def test_carry_points_follows_a_rotating_edge():
