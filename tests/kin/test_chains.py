@@ -396,7 +396,7 @@ def test_spine_joints_at_equal_shares_of_trunk_path(count, shares):
     """The bender's trunk path runs 0.3 m up from the pelvis node to the chest, then 0.3 m up
     its bending thorax to the neck node: each spine joint sits at its share of that path (to
     within the ~1 mm the pelvis frame's axis, fitted to resampled points, tilts)."""
-    from reebkin.kin.body import SPINE_NAMES
+    from reebkin.kin.bodyparts import SPINE_NAMES
 
     graphs, targets, facing, _ = _bender()
     cs = chain_structure(graphs, targets, facing, trunk="split", spine_joints=count)

@@ -6,7 +6,7 @@ The stages: ``select``: initial models and fitting intervals (Sec 2.3);
 (Sec 2.5); ``integrate``: one structure over all frames, joints table and BVH
 (Sec 2.5); ``figure``: Fig 2.
 
-Shared vocabulary and helpers: ``body``: branch and joint names, the
+Shared vocabulary and helpers: ``bodyparts``: branch and joint names, the
 human-like topology; ``rigid``: least rotations, Kabsch fits, velocities,
 frame changes; ``laterality``: left and right, the facing; ``articulation``:
 a joint tree's articulated parameterisation; ``solver``: damped Newton.
@@ -23,7 +23,7 @@ down the side of the surface; ``shapefit``: a frame's joints fitted into its
 own visual hull.
 """
 
-from .body import BRANCHES
+from .bodyparts import BRANCHES
 from .rigid import minimal_rotation, node_velocities
 from .cluster import (ClusterParams, PiecewiseStructure, cluster_segments,
                       distance_variation, label_branches, load_structure,

@@ -10,7 +10,7 @@ surface (:mod:`reebkin.kin.sidearm`) and the frame fitted again.
 import numpy as np
 
 from .articulation import impose_lengths
-from .body import FIVE, rigid_groups
+from .bodyparts import FIVE, rigid_groups
 from .polyline import RESAMPLE_M, compass_walk, resample
 from .refine import refine_frame
 from .sidearm import is_hanging, side_arm

@@ -30,7 +30,7 @@ import logging
 import numpy as np
 
 from ..errors import ReebkinError
-from .body import FIVE, HEADS, LIMB_LINKS, LIMB_NAMES, LIMBS, SPINE_NAMES, SPINE_SHARES, limb_kind
+from .bodyparts import FIVE, HEADS, LIMB_LINKS, LIMB_NAMES, LIMBS, SPINE_NAMES, SPINE_SHARES, limb_kind
 from .chainrefine import refine_chains
 from .endlabels import LABEL_DISTANCE_M, neighbour_labels
 from .framegraph import (BRANCH_RATIO, branch_paths, frame_branches, label_ends, own_branches,

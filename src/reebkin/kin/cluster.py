@@ -16,7 +16,7 @@ import numpy as np
 from ..atomic import write_json
 from ..errors import ReebkinError
 from ..params import param
-from .body import BRANCHES
+from .bodyparts import BRANCHES
 from .laterality import left_axis, order_left_right
 from .rigid import kabsch, node_velocities
 

@@ -3,7 +3,7 @@
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .body import FIVE
+from .bodyparts import FIVE
 from .framegraph import is_five_tree, label_ends
 
 __all__ = ['LABEL_DISTANCE_M', 'NEIGHBOUR_LABEL_WEIGHT', 'neighbour_labels']

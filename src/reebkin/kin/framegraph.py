@@ -11,7 +11,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .body import FIVE
+from .bodyparts import FIVE
 from .polyline import arc_length
 
 __all__ = ["BRANCH_RATIO", "own_branches", "pick_polylines", 'tree_paths', 'branch_paths', 'label_ends', 'is_five_tree', 'frame_branches']
@@ -253,7 +253,7 @@ def own_branches(nodes, edges, targets, *, label_distance):
     nodes : (m, 3) float64
     edges : (e, 2) int64
     targets : (5, 3) float64
-        The labelled end-points (:data:`reebkin.kin.body.FIVE` order).
+        The labelled end-points (:data:`reebkin.kin.bodyparts.FIVE` order).
     label_distance : float
         Largest distance (m) of an end node from its target in a graph that
         is not a five-ended tree.

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ReebkinError
 from .articulation import impose_lengths
-from .body import BRANCHES, FIVE, PELVIS_BRANCHES, THORAX_BRANCHES, end_joint, rigid_groups
+from .bodyparts import BRANCHES, FIVE, PELVIS_BRANCHES, THORAX_BRANCHES, end_joint, rigid_groups
 from .chains import chain_structure
 from .export import bvh_pose, export_bvh, fk_deviation, write_joints_table, write_structure_json
 from .integrate_params import METHODS as _METHODS

@@ -143,7 +143,7 @@ def chirality_votes(graphs, end_targets):
     ----------
     graphs : sequence of (nodes (m, 3) float64, edges (e, 2) int64, ...)
     end_targets : (F, 5, 3) float64
-        Labelled end-points per frame (:data:`reebkin.kin.body.FIVE` order).
+        Labelled end-points per frame (:data:`reebkin.kin.bodyparts.FIVE` order).
 
     Returns
     -------

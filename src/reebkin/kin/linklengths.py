@@ -8,7 +8,7 @@ left and right (:func:`share_sides`).
 
 import numpy as np
 
-from .body import PAIRS
+from .bodyparts import PAIRS
 from .polyline import MAX_CORNER_SAMPLES, RESAMPLE_M, arc_length, resample, segment_costs
 
 __all__ = ['POOLED_SHARES', 'ARM_RATIO', 'ARM_RATIO_RANGE', 'pooled_lengths', 'split_arm', 'share_sides']

@@ -1,8 +1,8 @@
-"""Tests of reebkin.kin.body: branch and joint names, the human-like topology."""
+"""Tests of reebkin.kin.bodyparts: branch and joint names, the human-like topology."""
 
 import pytest
 
-from reebkin.kin.body import (BRANCHES, FIVE, LIMB_LINKS, LIMBS, PAIRS, SPINE_NAMES, SPINE_SHARES,
+from reebkin.kin.bodyparts import (BRANCHES, FIVE, LIMB_LINKS, LIMBS, PAIRS, SPINE_NAMES, SPINE_SHARES,
                               end_joint, limb_kind, rigid_groups)
 
 
