@@ -30,7 +30,8 @@ def neighbour_labels(graphs, end_targets, label_distance):
     :data:`NEIGHBOUR_LABEL_WEIGHT`, its distances to the previous and next
     frames' end nodes of that label. Returns the targets (a relabelled tree's
     own end nodes, so that :func:`frame_branches` finds its labels again) and
-    the frames whose labels changed.
+    the frames whose labels changed. Added for dance_a, whose frame 0 the
+    drifted model swapped (83 -> 46 mm there; commit 64b71c4).
     """
     n = len(graphs)
     ends, labelled = [None] * n, [None] * n

@@ -309,8 +309,9 @@ def pick_polylines(own, model, *, tree, model_arms):
     A graph that is not a five-ended tree can give a branch through a loop
     (an arm touching the torso) or cut short: a branch whose arc length is
     outside :data:`BRANCH_RATIO` of the model's is taken from the model.
-    Chosen on the walk and dance_a (arms touching the hips); the range is
-    wide, as a limb's path varies with its bend.
+    From commit 976e55e (robustness to loops and missing ends); the range is
+    wide, as a limb's path varies with its bend, and the history records no
+    clip it was tuned on.
 
     Examples
     --------

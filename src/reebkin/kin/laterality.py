@@ -157,8 +157,9 @@ def chirality_votes(graphs, end_targets):
     out mirrored, and a body whose left arm is on its right leg's side has
     no consistent trunk frame. Near the trunk, shoulders and hips lie left
     and right of it whatever the limbs do, so the spreads at
-    :data:`LATERAL_ARC_M` along the branches tell. Chosen on dance_a, whose
-    turning intervals mirrored one pair; the walk has no such frame.
+    :data:`LATERAL_ARC_M` along the branches tell. Added for dance_a, where a
+    mirrored arm pair collapsed the hips (commit deb647f); it tunes no
+    constant beyond :data:`LATERAL_ARC_M`.
 
     Examples
     --------

@@ -129,8 +129,9 @@ def root_prior(points, directions, firsts, level):
     -----
     Those two cases leave the crossing, and the root's place along the
     lines, to chance; the first node past the anchor is where the limb's
-    level sets leave the trunk's. Chosen on dance_a (arms held out) and the
-    walk (legs, arms hanging).
+    level sets leave the trunk's. Added for arms held out or forwards (the
+    synthetic bending-body tests, commit e4207f2); the history records no clip
+    that :data:`LINE_COHERENCE` was tuned on.
 
     Examples
     --------
@@ -158,7 +159,8 @@ def mirror_roots(roots):
     Notes
     -----
     A symmetric body's left root is its right one mirrored; the mean of the
-    two sides halves the noise of each. Chosen on the walk and dance_a.
+    two sides halves the noise of each. An anatomical assumption (commit
+    162a1ca), no tuned constant.
 
     Examples
     --------

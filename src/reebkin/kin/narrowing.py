@@ -130,9 +130,9 @@ def head_joint_depth(arcs, head_len):
 
     Notes
     -----
-    The head's level sets narrow at the neck as a hand's do at the wrist.
-    Chosen on the walk and dance_a (the head joint's Edist against the ground
-    truth's head joint); without any narrowing the joint splits the link.
+    The head's level sets narrow at the neck as a hand's do at the wrist;
+    without any narrowing the joint splits the link (:data:`HEAD_SHARE`, a
+    default, not a value tuned on a clip; commit acd33fc).
 
     Examples
     --------

@@ -96,8 +96,8 @@ def neck_below_head(polylines, lost_arm, head_paths):
     at the waist. Such a frame's neck node is put the head branch's median
     path length (over the frames that show both arms) below its head end
     instead; a cut within :data:`reebkin.kin.polyline.RESAMPLE_M` of the
-    pelvis is not made. Chosen on the walk (arms touching the hips) and
-    child_rope.
+    pelvis is not made. Added for CMU 131_01, whose frames with an arm glued to
+    the torso gave 135-290 mm trunks against ~400 mm (commit d6dad06).
 
     Examples
     --------
@@ -121,7 +121,8 @@ def fit_frames(has_trunk, shows_arms):
 
     Those whose own graph shows the trunk and both arms when there are at
     least :data:`MIN_FIT_FRAMES`, else every frame with a trunk: elsewhere the
-    neck node, and with it the trunk frame, is an estimate.
+    neck node, and with it the trunk frame, is an estimate. Added with
+    :func:`neck_below_head` for CMU 131_01's glued arms (commit d6dad06).
 
     Examples
     --------
