@@ -53,11 +53,15 @@ INSIDE_SYNTHETIC_PCT, INSIDE_REAL_PCT = 99.0, 98.0
 #: Reeb-graph end-points of a human (head, two hands, two feet).
 HUMAN_ENDS = 5
 WORST_JOINTS, WORST_FRAMES = 5, 5
+#: A ground-truth end joint (head, wrist, ankle) farther than this from every end node of the
+#: frame's Reeb graph has lost its branch. Where the branch is there, the foot's end node lies
+#: 140-165 mm from the ankle and the hand's 45-120 mm from the wrist (DeepMimic kick, adult body).
+BRANCH_REACH_MM = 200.0
 KEYS = ["set", "dataset", "source", "body", "frames", "height_mm", "joints", "edist_pct", "matched_pct",
         "ratio_cylinder", "ratio_kimimaro", "inside_pct", "bones_in_hull_pct", "lr_swaps",
         "edist", "matched", "n_joints", "ratios", "inside", "swaps", "all"]
 CSV_KEYS = KEYS[:7] + ["edist_mm", "matched_mm", "cylinder_matched_mm", "kimimaro_budget_matched_mm"] + KEYS[7:] + [
-    "results"]
+    "results", "resources"]
 TARGETS = ("edist", "matched", "n_joints", "ratios", "inside", "swaps")
 
 
@@ -154,20 +158,52 @@ def _acquired(results, dataset):
 
 
 def _reeb_ends(results, dataset, frames, level):
-    """End-points of each frame's own Reeb graph at `level` (-1 where the graph is missing)."""
+    """Each frame's own Reeb graph at `level`: its end-point count (-1 where the graph is missing)
+    and its end nodes' centroids (mm, the library's Y-up world)."""
     from reebkin.reeb.graph import load_reeb_graph, topology
 
-    ends = np.full(len(frames), -1, dtype=np.int64)
+    counts, centroids = np.full(len(frames), -1, dtype=np.int64), []
     for k, f in enumerate(frames):
         path = Path(results) / "reeb" / dataset / f"{int(f):06d}.reeb.json"
-        if path.is_file():
-            graph = load_reeb_graph(path)
-            ends[k] = topology(graph.levels[min(level, len(graph.levels) - 1)]).n_end
-    return ends
+        if not path.is_file():
+            centroids.append(np.zeros((0, 3)))
+            continue
+        lv = load_reeb_graph(path).levels
+        lv = lv[min(level, len(lv) - 1)]
+        counts[k] = topology(lv).n_end
+        degree = np.bincount(lv.edges.ravel(), minlength=len(lv.centroid))
+        centroids.append(1000.0 * lv.centroid[degree == 1])
+    return counts, centroids
+
+
+def missing_branches(gt_ends, centroids):
+    """Per frame and ground-truth end joint, whether the frame's Reeb graph lacks its branch.
+
+    A branch is missing when no end node lies within :data:`BRANCH_REACH_MM` of the end joint,
+    or when the end node nearest to it is nearer to another end joint (two limbs merged into one
+    branch, as legs in a dress).
+    """
+    out = np.ones(gt_ends.shape[:2], dtype=bool)
+    for k, nodes in enumerate(centroids):
+        if len(nodes) == 0:
+            continue
+        d = cdist(gt_ends[k], nodes)
+        nearest = d.argmin(axis=1)
+        owner = d.argmin(axis=0)
+        out[k] = (d[np.arange(len(nearest)), nearest] > BRANCH_REACH_MM) | (owner[nearest] != np.arange(len(nearest)))
+    return out
 
 
 def errors(results, resources, dataset):
-    """Per frame and ground-truth joint, the one-to-one matched error (mm): (frames, names, (F, K))."""
+    """Per frame and ground-truth joint, the one-to-one matched error (mm), and the ground truth.
+
+    Returns
+    -------
+    err : (F, K) float64
+        NaN for a ground-truth joint left unmatched in its frame.
+    gt : GroundTruth
+        Restricted to the frames of the acquired joints.
+    """
     from reebkin.stages.evaluate import load_groundtruth, select_frames
 
     own, acquired = _acquired(results, dataset)
@@ -181,50 +217,58 @@ def errors(results, resources, dataset):
         cost = cdist(gt.positions[k], acquired[k][ok])
         rows, cols = linear_sum_assignment(cost)
         err[k, rows] = cost[rows, cols]
-    return frames, gt.names, err
+    return err, gt
+
+
+def _share(mask, values):
+    return float(np.mean(values[mask])) if mask.any() else math.nan
 
 
 def diagnose(row, *, level):
-    """Where a failing dataset's error sits: worst joints, worst frames, its Reeb graphs' end-points."""
-    results = Path(row["results"])
-    resources = Path(row["resources"])
-    dataset = row["dataset"]
+    """Where a failing dataset's error sits: worst joints and frames, and its Reeb graphs' branches.
+
+    Returns the diagnosis row and, with ground truth, the per-joint and per-frame rows (else None).
+    """
+    results, resources, dataset = Path(row["results"]), Path(row["resources"]), row["dataset"]
     failed = ", ".join(k for k in TARGETS if row[k] == "FAIL")
     if row["edist"] == "-" and row["matched"] == "-":
-        joints = pd.read_csv(results / "eval" / dataset / "reebkin.quality_joints.tsv", sep="\t")
-        joints = joints.sort_values("inside_silhouettes_pct").head(WORST_JOINTS)
-        frames = pd.read_csv(results / "eval" / dataset / "reebkin.quality.tsv", sep="\t")
-        ends = _reeb_ends(results, dataset, frames["frame"].to_numpy(), level)
+        ev = results / "eval" / dataset
+        joints = pd.read_csv(ev / "reebkin.quality_joints.tsv", sep="\t").sort_values("inside_silhouettes_pct")
+        frames = pd.read_csv(ev / "reebkin.quality.tsv", sep="\t")
+        counts, _ = _reeb_ends(results, dataset, frames["frame"].to_numpy(), level)
         worst = frames.sort_values("inside_silhouettes_pct").head(WORST_FRAMES)
-        lacking = ends < HUMAN_ENDS
+        lacking = counts < HUMAN_ENDS
         inside = frames["inside_silhouettes_pct"].to_numpy(np.float64)
-        return {"dataset": dataset, "failed": failed,
-                "worst_joints": ", ".join(f"{j} {v:.0f} %" for j, v in zip(joints["joint"],
-                                                                        joints["inside_silhouettes_pct"])),
-                "worst_frames": ", ".join(f"{int(f)} ({v:.0f} %)" for f, v in
+        swaps = frames.loc[frames["lr_swaps"] > 0, "frame"].tolist() if "lr_swaps" in frames else []
+        return {"dataset": dataset, "failed": failed, "unit": "inside %",
+                "worst_joints": ", ".join(f"{j} {v:.0f}" for j, v in
+                                          zip(joints["joint"][:WORST_JOINTS], joints["inside_silhouettes_pct"])),
+                "worst_frames": ", ".join(f"{int(f)} ({v:.0f})" for f, v in
                                           zip(worst["frame"], worst["inside_silhouettes_pct"])),
-                "frames_lacking_ends_pct": 100.0 * lacking.mean(),
-                "error_lacking": float(np.mean(inside[lacking])) if lacking.any() else math.nan,
-                "error_others": float(np.mean(inside[~lacking])) if (~lacking).any() else math.nan,
-                "unit": "inside %"}, None, None
-    frames, names, err = errors(results, resources, dataset)
-    per_joint = np.nanmean(err, axis=0)
-    per_frame = np.nanmean(err, axis=1)
-    order = np.argsort(-per_joint)[:WORST_JOINTS]
-    ends = _reeb_ends(results, dataset, frames, level)
-    lacking = ends < HUMAN_ENDS
+                "lacking_ends_pct": 100.0 * lacking.mean(), "in_lacking": _share(lacking, inside),
+                "in_others": _share(~lacking, inside), "missing_branches": "-",
+                "swap_frames": " ".join(map(str, swaps[:10])) or "-"}, None, None
+    err, gt = errors(results, resources, dataset)
+    frames, names = gt.frames, gt.names
+    per_joint, per_frame = np.nanmean(err, axis=0), np.nanmean(err, axis=1)
+    counts, centroids = _reeb_ends(results, dataset, frames, level)
+    lacking = counts < HUMAN_ENDS
+    leaves = np.setdiff1d(np.arange(len(names)), gt.parents[gt.parents >= 0])
+    missing = missing_branches(gt.positions[:, leaves], centroids)
     worst = np.argsort(-per_frame)[:WORST_FRAMES]
     joint_rows = [{"dataset": dataset, "joint": n, "matched_mm": float(e)} for n, e in zip(names, per_joint)]
-    frame_rows = [{"dataset": dataset, "frame": int(f), "matched_mm": float(e), "reeb_ends": int(n)}
-                  for f, e, n in zip(frames, per_frame, ends)]
-    return {"dataset": dataset, "failed": failed,
-            "worst_joints": ", ".join(f"{names[j]} {per_joint[j]:.0f}" for j in order),
-            "worst_frames": ", ".join(f"{int(frames[k])} ({per_frame[k]:.0f} mm, {int(ends[k])} ends)"
-                                      for k in worst),
-            "frames_lacking_ends_pct": 100.0 * lacking.mean(),
-            "error_lacking": float(np.mean(per_frame[lacking])) if lacking.any() else math.nan,
-            "error_others": float(np.mean(per_frame[~lacking])) if (~lacking).any() else math.nan,
-            "unit": "matched mm"}, joint_rows, frame_rows
+    frame_rows = [{"dataset": dataset, "frame": int(f), "matched_mm": float(e), "reeb_ends": int(n),
+                   "missing": " ".join(names[leaves[i]] for i in np.flatnonzero(missing[k]))}
+                  for k, (f, e, n) in enumerate(zip(frames, per_frame, counts))]
+    lost = missing.mean(axis=0)
+    return {"dataset": dataset, "failed": failed, "unit": "matched mm",
+            "worst_joints": ", ".join(f"{names[j]} {per_joint[j]:.0f}" for j in np.argsort(-per_joint)[:WORST_JOINTS]),
+            "worst_frames": ", ".join(f"{int(frames[k])} ({per_frame[k]:.0f}, {int(counts[k])} ends)" for k in worst),
+            "lacking_ends_pct": 100.0 * lacking.mean(), "in_lacking": _share(lacking, per_frame),
+            "in_others": _share(~lacking, per_frame),
+            "missing_branches": ", ".join(f"{names[leaves[i]]} {100 * lost[i]:.0f} %" for i in np.argsort(-lost)
+                                          if lost[i] > 0) or "none",
+            "swap_frames": "-"}, joint_rows, frame_rows
 
 
 def main():
@@ -283,8 +327,12 @@ def main():
         return
     print(f"\nWhere the failing datasets err (Reeb graphs at level {args.level}; 'lacking': frames whose own "
           f"graph has fewer than {HUMAN_ENDS} end-points):\n")
-    print_markdown(table, ["dataset", "failed", "unit", "worst_joints", "worst_frames", "frames_lacking_ends_pct",
-                           "error_lacking", "error_others"])
+    print("'worst_joints' / 'worst_frames': matched mm (inside-every-silhouette % without ground truth); "
+          "'in_lacking' / 'in_others': the same in frames whose graph lacks an end-point and in the others; "
+          f"'missing_branches': share of frames whose graph has no end node within {BRANCH_REACH_MM:.0f} mm of "
+          "that ground-truth end joint, or shares it with a nearer one.\n")
+    print_markdown(table, ["dataset", "failed", "unit", "worst_joints", "worst_frames", "lacking_ends_pct",
+                           "in_lacking", "in_others", "missing_branches", "swap_frames"])
     out = Path(args.out)
     write_csv(out.with_name(out.stem + "_diagnosis.csv"), table, list(table[0]))
     if joints:
