@@ -149,3 +149,89 @@ def test_fit_volumes_rejects_mismatched_inputs():
         fit_volumes(start, PARENTS, LENGTHS, [(occ, origin, VOXEL)])
     with pytest.raises(ValueError, match="positions"):
         fit_volumes(np.zeros((1, 2, 3)), PARENTS, LENGTHS, [(occ, origin, VOXEL)])
+
+
+def _look_at(eye, centre, size=120, focal=150.0, cid="c"):
+    """A pinhole camera at `eye` looking at `centre` (OpenCV axes, det R = +1)."""
+    from reebkin.camera import Camera
+
+    eye, centre = np.asarray(eye, float), np.asarray(centre, float)
+    z = (centre - eye) / np.linalg.norm(centre - eye)
+    up = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(z, up)
+    x /= np.linalg.norm(x)
+    R = np.stack([x, np.cross(z, x), z])
+    K = np.array([[focal, 0, size / 2], [0, focal, size / 2], [0, 0, 1.0]])
+    return Camera(cid, size, size, K, np.zeros(5), R, -R @ eye)
+
+
+def _silhouettes(occupancy, cameras):
+    """Masks of an occupancy grid (origin 0, VOXEL) seen by `cameras`: its voxels projected."""
+    import cv2
+
+    from reebkin.camera import project
+
+    pts = np.argwhere(occupancy) * VOXEL
+    masks = []
+    for cam in cameras:
+        uv, _ = project(cam, pts)
+        mask = np.zeros((cam.height, cam.width), np.uint8)
+        px = np.rint(uv).astype(int)
+        ok = (px[:, 0] >= 0) & (px[:, 0] < cam.width) & (px[:, 1] >= 0) & (px[:, 1] < cam.height)
+        mask[px[ok, 1], px[ok, 0]] = 255
+        masks.append(cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)))
+    return masks
+
+
+CENTRE = np.array([0.35, 0.15, 0.15])
+EYES = [CENTRE + [0, 0, 2.0], CENTRE + [0, 2.0, 0.3], CENTRE + [1.2, 0.6, 1.4]]
+
+
+def _bones(x, pairs=((0, 1), (1, 2))):
+    t = np.linspace(0, 1, 11)[:, None]
+    return np.vstack([x[a] + t * (x[b] - x[a]) for a, b in pairs])
+
+
+def test_silhouettes_alone_bring_a_bent_arm_back_inside_every_view():
+    from reebkin.kin.silhouettefield import SilhouetteField
+
+    occ, origin = _capsule(A, B, 0.05)
+    cams = [_look_at(e, CENTRE, cid=f"c{k}") for k, e in enumerate(EYES)]
+    views = SilhouetteField(cams, _silhouettes(occ, cams))
+    start = np.array([[0.12, 0.15, 0.15], [0.3, 0.15, 0.33], [0.45, 0.15, 0.45]])
+    assert np.max(views(_bones(start))[0]) > 0.1
+    # The hull term off: the cameras alone must say where the arm belongs.
+    out = fit_frame(start, PARENTS, LENGTHS, VolumeField(occ, origin, VOXEL),
+                    np.array([0.0, 0.04, 0.04]), silhouettes=views,
+                    weights=ShapeFitWeights(inside=0.0))
+    # Within the plausibility criterion's 20 mm of every silhouette (a few pixels here).
+    assert np.max(views(_bones(out))[0]) < 0.02
+    np.testing.assert_allclose(np.linalg.norm(np.diff(out, axis=0), axis=1), LENGTHS[1:],
+                               atol=1e-12)
+
+
+def test_a_pose_consistent_with_the_data_is_left_where_it_is():
+    # Do no harm: bones inside the hull (deep enough) and every silhouette: nothing moves.
+    from reebkin.kin.silhouettefield import SilhouetteField
+
+    occ, origin = _capsule(A, B, 0.05)
+    cams = [_look_at(e, CENTRE, cid=f"c{k}") for k, e in enumerate(EYES)]
+    views = SilhouetteField(cams, _silhouettes(occ, cams))
+    start = np.array([[0.12, 0.16, 0.15], [0.37, 0.14, 0.16], [0.62, 0.15, 0.14]])
+    start[2] = start[1] + 0.25 * (start[2] - start[1]) / np.linalg.norm(start[2] - start[1])
+    out = fit_frame(start, PARENTS, LENGTHS, VolumeField(occ, origin, VOXEL),
+                    np.array([0.0, 0.02, 0.02]), silhouettes=views, previous=start)
+    np.testing.assert_allclose(out, start, atol=2e-3)
+
+
+def test_fit_volumes_reads_silhouettes_of_a_frame_shape():
+    from reebkin.kin.shapefit import FrameShape
+
+    occ, origin = _capsule(A, B, 0.05)
+    cams = tuple(_look_at(e, CENTRE, cid=f"c{k}") for k, e in enumerate(EYES))
+    shape = FrameShape(occupancy=occ, origin=origin, voxel_size=VOXEL, cameras=cams,
+                       masks=tuple(_silhouettes(occ, cams)))
+    start = np.array([[[0.12, 0.15, 0.15], [0.3, 0.15, 0.33], [0.45, 0.15, 0.45]]])
+    both, _ = fit_volumes(start, PARENTS, LENGTHS, [shape], radii=np.array([0.0, 0.04, 0.04]))
+    field = VolumeField(occ, origin, VOXEL)
+    assert np.all(field(_bones(both[0]))[0] < 0.0)

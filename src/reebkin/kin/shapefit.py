@@ -32,8 +32,10 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import ReebkinError
 from .refine import _motion, _start_offsets, _tree, impose_lengths
+from .silhouettefield import SilhouetteField
 
-__all__ = ["ShapeFitWeights", "VolumeField", "link_radii", "fit_frame", "fit_volumes"]
+__all__ = ["ShapeFitWeights", "FrameShape", "VolumeField", "link_radii", "fit_frame",
+           "fit_volumes"]
 
 log = logging.getLogger(__name__)
 
@@ -48,6 +50,10 @@ BONE_SAMPLES = 5
 COVERAGE_SAMPLES = 400
 #: Share of a link's learnt thickness its bone must lie inside the hull.
 DEPTH_SHARE = 0.5
+#: Distance (m, at the sample's depth) outside a camera's silhouette a bone sample may lie
+#: before that camera pulls it: a quarter of the plausibility criterion's 20 mm, which the
+#: masks' own noise (a pixel or two at the subject) stays within.
+SILHOUETTE_MARGIN_M = 0.005
 #: Fewest frames showing a branch from which its links' thickness is learnt; with fewer,
 #: every frame counts.
 MIN_RADIUS_FRAMES = 3
@@ -60,27 +66,70 @@ MAX_EVALUATIONS = 30
 
 @dataclasses.dataclass(frozen=True)
 class ShapeFitWeights:
-    """Square roots of the weights of the terms of :func:`fit_frame` (per metre, per term mean).
+    """Square roots of the weights of the terms of :func:`fit_frame` (per metre).
+
+    The data terms (inside, silhouettes) are zero where the bones already
+    agree with the frame's data; the anchor terms (prior, time) hold the
+    joints where they are. So a joint is moved only as far as the data
+    demand ("do no harm"): a joint of a bone outside the body by ``d`` moves
+    about ``d`` times ``inside**2 / (inside**2 + prior**2)``.
 
     Attributes
     ----------
     inside : float
-        Bone samples less than their share of the link's thickness inside the hull.
+        Per bone (its samples' mean): bone samples less than their share of
+        the link's thickness inside the hull.
+    silhouette : float
+        Per bone and camera: bone samples outside the camera's silhouette.
     coverage : float
-        Hull voxels farther from every bone than its thickness.
+        Hull voxels farther from every bone than its thickness (per term mean).
     ends : float
-        A branch's end joint against the end node of the frame's own graph.
+        Per end joint: a branch's end joint against the end node of the frame's own graph.
     time : float
-        Joints against the previous frame's fit.
+        Per joint: against the previous frame's fit.
     prior : float
-        Joints against the chains solution of the frame.
+        Per joint: against the chains solution of the frame.
     """
 
     inside: float = 1.0
-    coverage: float = 0.5
-    ends: float = 1.0
-    time: float = 0.3
-    prior: float = 0.03
+    silhouette: float = 1.0
+    coverage: float = 0.0
+    ends: float = 0.3
+    time: float = 0.1
+    prior: float = 0.2
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FrameShape:
+    """One frame's own shape data: its visual hull and the silhouettes it was carved from.
+
+    Attributes
+    ----------
+    occupancy : (nx, ny, nz) bool
+        Indexed [x, y, z].
+    origin : (3,) float64
+        Centre of voxel (0, 0, 0), metres.
+    voxel_size : float
+    cameras : tuple of reebkin.camera.Camera
+        Empty: no silhouettes (a volumes or meshes studio).
+    masks : tuple of (H, W) array or None
+        One per camera (None: the camera is left out this frame, e.g. dropped
+        as inconsistent by the hull stage).
+    """
+
+    occupancy: np.ndarray
+    origin: np.ndarray
+    voxel_size: float
+    cameras: tuple = ()
+    masks: tuple = ()
+
+
+def _as_shape(item):
+    """A :class:`FrameShape` from one itself or an (occupancy, origin, voxel_size) triple."""
+    if isinstance(item, FrameShape):
+        return item
+    occupancy, origin, voxel_size = item
+    return FrameShape(occupancy=occupancy, origin=origin, voxel_size=voxel_size)
 
 
 class VolumeField:
@@ -170,7 +219,8 @@ def link_radii(positions, parents, volumes, *, observed=None):
     ----------
     positions : (F, J, 3) float64
     parents : (J,) int64
-    volumes : sequence of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size), length F
+    volumes : sequence of FrameShape or of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size)
+        One per frame.
     observed : (F, J) bool, optional
         Frames whose own data show each joint's branch; the depth is taken
         over those when a link has :data:`MIN_RADIUS_FRAMES` of them.
@@ -199,7 +249,8 @@ def link_radii(positions, parents, volumes, *, observed=None):
     t = (np.arange(BONE_SAMPLES) + 0.5) / BONE_SAMPLES
     depth = np.zeros((len(positions), len(links)))
     for f in range(len(positions)):
-        occupancy, origin, voxel_size = volumes[f]
+        shape = _as_shape(volumes[f])
+        occupancy, origin, voxel_size = shape.occupancy, shape.origin, shape.voxel_size
         inside = distance_transform_edt(np.pad(np.asarray(occupancy, dtype=bool), 1)) - 0.5
         pts = _bone_points(positions[f], parents, links, t).reshape(-1, 3)
         coords = ((pts - np.asarray(origin, dtype=np.float64)) / float(voxel_size) + 1.0).T
@@ -270,8 +321,8 @@ class _Articulation:
 
 
 def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previous=None,
-              rigid_pairs=(), weights=None, coverage=None):
-    """One frame's joints moved into its volume (lengths and rigid groups kept).
+              rigid_pairs=(), weights=None, coverage=None, silhouettes=None):
+    """One frame's joints moved into its volume and silhouettes (lengths and rigid groups kept).
 
     Parameters
     ----------
@@ -295,7 +346,10 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
         the thorax's shapes; see :func:`reebkin.kin.refine.refine_frame`).
     weights : ShapeFitWeights, optional
     coverage : (k, 3) float64, optional
-        Hull points the bones must explain; default ``field.samples(COVERAGE_SAMPLES)``.
+        Hull points the bones must explain; default ``field.samples(COVERAGE_SAMPLES)``
+        (used only with a coverage weight).
+    silhouettes : reebkin.kin.silhouettefield.SilhouetteField, optional
+        The frame's silhouettes; without, the silhouette term is left out.
 
     Returns
     -------
@@ -306,24 +360,35 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     -----
     The unknowns are the root's translation and a rotation vector per group
     (:class:`_Articulation`): a link's length is its offset's, exact. The
-    residuals, each term divided by the square root of its count (so a
-    weight is per term mean), are
+    residuals are
 
     * inside: per bone sample ``max(sdf(p) + DEPTH_SHARE * radius, 0)``;
+    * silhouettes: per bone sample and camera ``max(d_c(p) - SILHOUETTE_MARGIN_M, 0)``,
+      ``d_c`` the distance from camera c's silhouette in metres at the
+      sample's depth (:class:`~reebkin.kin.silhouettefield.SilhouetteField`);
     * coverage: per hull point ``max(min_j (|q - bone_j| - radius_j), 0)``;
     * ends: ``x_j - target_j`` where a target is given;
     * time and prior: ``x - previous``, ``x - joints``;
 
-    minimised by :func:`scipy.optimize.least_squares` (trust-region
-    reflective, soft-L1 loss of scale :data:`LOSS_SCALE_M`) with the
-    analytic Jacobian (the field's gradient and the articulation's motion).
+    the samples of one bone weighing together as one residual of the bone.
+    The data terms vanish where the data agree with the bones, so the
+    anchors (time, prior) keep every joint that is already consistent with
+    the frame where the chains put it, and a limb outside the body moves
+    the least way into it. They are minimised by
+    :func:`scipy.optimize.least_squares` (trust-region reflective, soft-L1
+    loss of scale :data:`LOSS_SCALE_M`: a ghost of the hull or a mask with
+    a hole weighs by its size, not its square) with the analytic Jacobian
+    (the fields' gradients and the articulation's motion).
 
     References
     ----------
-    I. Mikić, M. Trivedi, E. Hunter, P. Cosman, "Human body model acquisition
+    I. Mikic, M. Trivedi, E. Hunter, P. Cosman, "Human body model acquisition
     and tracking using voxel data", IJCV 53(3), 2003. K. M. Cheung, S. Baker,
     T. Kanade, "Shape-from-silhouette of articulated objects and its use for
     human body kinematics estimation and motion capture", CVPR 2003.
+    J. Gall, C. Stoll, E. de Aguiar, C. Theobalt, B. Rosenhahn, H.-P. Seidel,
+    "Motion capture using joint skeleton tracking and surface estimation",
+    CVPR 2009.
 
     Examples
     --------
@@ -342,12 +407,16 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     radii = np.asarray(radii, dtype=np.float64)
     art = _Articulation(start, parents, lengths, rigid_pairs)
     links = np.flatnonzero(parents >= 0)
-    t = (np.arange(1, BONE_SAMPLES + 1)) / BONE_SAMPLES
+    # Both ends included: a root (the pelvis) is a bone end too.
+    t = np.arange(BONE_SAMPLES + 1) / BONE_SAMPLES
     depth = DEPTH_SHARE * np.repeat(radii[links], len(t))
     ta = np.tile(1.0 - t, len(links))
     sample_a = np.repeat(parents[links], len(t))
     sample_b = np.repeat(links, len(t))
-    q = field.samples(COVERAGE_SAMPLES) if coverage is None else np.asarray(coverage, float)
+    q = np.zeros((0, 3))
+    if w.coverage > 0:
+        q = field.samples(COVERAGE_SAMPLES) if coverage is None else np.asarray(coverage, float)
+    use_sil = silhouettes is not None and len(silhouettes) > 0 and w.silhouette > 0
     ends = np.zeros(0, dtype=np.int64)
     end_xyz = np.zeros((0, 3))
     if end_targets is not None:
@@ -355,10 +424,10 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
         ends = np.flatnonzero(np.all(np.isfinite(end_targets), axis=1))
         end_xyz = end_targets[ends]
     n_j = len(start)
-    scale = {"inside": w.inside / np.sqrt(max(len(depth), 1)),
+    per_sample = 1.0 / np.sqrt(len(t))
+    scale = {"inside": w.inside * per_sample, "silhouette": w.silhouette * per_sample,
              "coverage": w.coverage / np.sqrt(max(len(q), 1)),
-             "ends": w.ends / np.sqrt(max(len(ends), 1)),
-             "time": w.time / np.sqrt(n_j), "prior": w.prior / np.sqrt(n_j)}
+             "ends": w.ends, "time": w.time, "prior": w.prior}
     cache = {}
 
     def evaluate(params):
@@ -368,17 +437,26 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
         x, glob = art.joints(params)
         per_joint = art.jacobian(params, x, glob).reshape(n_j, 3, -1)
         res, jac = [], []
-        # Inside: bone samples pulled a share of their thickness into the hull.
         a, b = x[sample_a], x[sample_b]
         pts = ta[:, None] * a + (1.0 - ta)[:, None] * b
-        d, grad = field(pts)
-        r = d + depth
-        on = r > 0.0
         dp = ta[:, None, None] * per_joint[sample_a] + (1.0 - ta)[:, None, None] * per_joint[sample_b]
-        res.append(scale["inside"] * np.where(on, r, 0.0))
-        jac.append(scale["inside"] * on[:, None] * np.einsum("sc,scn->sn", grad, dp))
-        # Coverage: hull points farther from every bone than its thickness.
+        if w.inside > 0:
+            # Inside: bone samples pulled a share of their thickness into the hull.
+            d, grad = field(pts)
+            r = d + depth
+            on = r > 0.0
+            res.append(scale["inside"] * np.where(on, r, 0.0))
+            jac.append(scale["inside"] * on[:, None] * np.einsum("sc,scn->sn", grad, dp))
+        if use_sil:
+            # Silhouettes: each camera pulls a bone sample outside its silhouette back in.
+            d, grad = silhouettes(pts)
+            r = d - SILHOUETTE_MARGIN_M
+            on = r > 0.0
+            res.append(scale["silhouette"] * np.where(on, r, 0.0).ravel())
+            jac.append(scale["silhouette"] * (on[..., None] * np.einsum(
+                "skc,scn->skn", grad, dp)).reshape(-1, art.size))
         if len(q):
+            # Coverage: hull points farther from every bone than its thickness.
             pa, pb = x[parents[links]], x[links]
             seg = pb - pa
             rel = q[:, None] - pa[None]
@@ -396,10 +474,10 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
                    + sk[:, None, None] * per_joint[links[k]])
             res.append(scale["coverage"] * np.where(on, rc, 0.0))
             jac.append(scale["coverage"] * on[:, None] * np.einsum("qc,qcn->qn", u, dq))
-        if len(ends):
+        if len(ends) and w.ends > 0:
             res.append(scale["ends"] * (x[ends] - end_xyz).ravel())
             jac.append(scale["ends"] * per_joint[ends].reshape(-1, art.size))
-        if previous is not None:
+        if previous is not None and w.time > 0:
             res.append(scale["time"] * (x - previous).ravel())
             jac.append(scale["time"] * per_joint.reshape(-1, art.size))
         res.append(scale["prior"] * (x - start).ravel())
@@ -416,7 +494,7 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
 
 def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, observed=None,
                 rigid_groups=(), weights=None, radii=None):
-    """Every frame's joints fitted into its hull, frame after frame.
+    """Every frame's joints fitted into its hull and silhouettes, frame after frame.
 
     Parameters
     ----------
@@ -424,8 +502,9 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
         Joints of each frame (the chains solution): the start and the prior.
     parents : (J,) int64
     lengths : (J,) float64
-    volumes : sequence of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size), length F
-        Each frame's hull (loaded one at a time: a lazy sequence is fine).
+    volumes : sequence of FrameShape or of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size)
+        Each frame's hull, and its silhouettes when a FrameShape has cameras
+        (loaded one at a time: a lazy sequence is fine).
     end_targets : (F, J, 3) float64, optional
         Points joints should reach per frame (NaN: none).
     observed : (F, J) bool, optional
@@ -470,9 +549,12 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
     previous = None
     for f in range(len(positions)):
         # One field at a time: a clip's fields together would hold gigabytes.
-        field = VolumeField(*volumes[f])
+        shape = _as_shape(volumes[f])
+        field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
+        views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
         targets = None if end_targets is None else end_targets[f]
         out[f] = fit_frame(positions[f], parents, lengths, field, radii, end_targets=targets,
-                           previous=previous, rigid_pairs=pairs, weights=weights)
+                           previous=previous, rigid_pairs=pairs, weights=weights,
+                           silhouettes=views)
         previous = out[f]
     return impose_lengths(out, parents, lengths), radii

@@ -39,6 +39,10 @@ def add_arguments(parser):
     parser.add_argument("--hulls", default=None,
                         help="visual hull npz path pattern with {frame}; read only with "
                              "integrate.chain_pose_fit 'volume'")
+    parser.add_argument("--silhouettes", default=None,
+                        help="silhouette path pattern with {camera} and {frame} (those the hull "
+                             "was carved from; default: the studio's own silhouettes, if it has "
+                             "them); read only with integrate.chain_pose_fit 'volume'")
     parser.add_argument("--frames", type=parse_frames, required=True, help="all frames, e.g. 0-79")
     parser.add_argument("--fps", type=float, default=None,
                         help="frame rate written to the BVH (default: the studio manifest's fps)")
@@ -84,22 +88,42 @@ def _surfaces(pattern, frames):
 
 
 class _Hulls:
-    """Each frame's hull (occupancy, origin, voxel size), read when asked for."""
+    """Each frame's hull and silhouettes (a :class:`reebkin.kin.shapefit.FrameShape`), read when asked for.
 
-    def __init__(self, pattern, frames):
+    The silhouettes are those the hull was carved from: the silhouettes
+    stage's masks (`silhouettes`, a pattern), or a silhouettes studio's own;
+    a camera the hull stage dropped from a frame is left out of it there. A
+    studio of volumes or meshes gives the hull alone.
+    """
+
+    def __init__(self, pattern, frames, *, studio=None, silhouettes=None):
         if not pattern:
             raise ReebkinError("integrate.chain_pose_fit 'volume' needs --hulls (the hull "
                                "stage's {frame} pattern)")
-        self.paths = [pattern.format(frame=f"{f:06d}") for f in frames]
+        self.frames = list(frames)
+        self.paths = [pattern.format(frame=f"{f:06d}") for f in self.frames]
+        self.studio, self.silhouettes, self.cameras = studio, silhouettes, ()
+        if studio is not None and (silhouettes or studio.input_form == "silhouettes"):
+            from .quality import load_views
+
+            self.cameras = tuple(load_views(studio)[0])
 
     def __len__(self):
         return len(self.paths)
 
     def __getitem__(self, i):
         from ..hull.carve import load_hull
+        from ..kin.shapefit import FrameShape
+        from .quality import read_masks
 
         hull = load_hull(self.paths[i])
-        return hull.occupancy, hull.origin, hull.voxel_size
+        masks = ()
+        if self.cameras:
+            masks = read_masks(self.silhouettes, self.cameras, self.frames[i], self.studio)
+            masks = tuple(None if c.id in hull.dropped else m
+                          for c, m in zip(self.cameras, masks))
+        return FrameShape(occupancy=hull.occupancy, origin=hull.origin,
+                          voxel_size=hull.voxel_size, cameras=self.cameras, masks=masks)
 
 
 def run(args):
@@ -125,7 +149,7 @@ def run(args):
         graphs = _own_graphs(args.graphs, args.fits[0], frames) if params.snap else None
     surfaces = (_surfaces(args.meshes, frames)
                 if params.method == "chains" and params.chain_missing_arm == "surface" else None)
-    volumes = (_Hulls(args.hulls, frames)
+    volumes = (_Hulls(args.hulls, frames, studio=studio, silhouettes=args.silhouettes)
                if params.method == "chains" and params.chain_pose_fit == "volume" else None)
     structure = integrate_structures(structures, fits, frames, params=params, graphs=graphs,
                                      surfaces=surfaces, volumes=volumes)

@@ -1,0 +1,130 @@
+"""Distance of world points from one frame's silhouettes, camera by camera, with its gradient.
+
+The visual hull is the intersection of the silhouettes' viewing cones at the
+hull's voxel size; the silhouettes themselves are sharper (a pixel is a few
+millimetres at the subject) and each camera says on its own which way a point
+outside its silhouette has to move. :class:`SilhouetteField` turns that into
+residuals for a least-squares fit (:func:`reebkin.kin.shapefit.fit_frame`):
+per point and camera the distance, in metres at the point's depth, from the
+nearest silhouette pixel, zero inside the silhouette, and its derivative with
+respect to the point.
+"""
+
+import cv2
+import numpy as np
+from scipy.ndimage import map_coordinates
+
+from ..camera import project
+
+__all__ = ["SilhouetteField"]
+
+#: Pixel step (either side) of the central difference that gives the distance's image gradient.
+GRADIENT_STEP_PX = 1.0
+
+
+class SilhouetteField:
+    """Distance (m at the point's depth) of points from each camera's silhouette, and gradient.
+
+    Built once per frame (one distance transform per camera), then evaluated
+    at any number of points.
+
+    Parameters
+    ----------
+    cameras : sequence of reebkin.camera.Camera
+    masks : sequence of (H, W) array or None
+        One per camera; non-zero pixels are the person. None, or an empty
+        mask: the camera says nothing this frame (a dropped or missing view).
+
+    Notes
+    -----
+    Each camera's table is the Euclidean distance transform of its
+    background (:func:`cv2.distanceTransform`, exact L2), in pixels, sampled
+    bilinearly at the projection of the point (:func:`reebkin.camera.project`,
+    lens distortion included); a pixel distance ``d`` at depth ``z`` is
+    ``d z / f`` metres across the ray (``f`` the mean focal length), as in
+    :class:`reebkin.evaluate.plausibility.SilhouetteDistance`. A projection
+    off the image is clamped to the border plus the way to it. The gradient
+    combines the table's central difference in the image with the pinhole
+    derivative of the projection (distortion left out of the derivative
+    only: a step direction, not the distance itself).
+
+    Examples
+    --------
+    >>> from reebkin.camera import Camera
+    >>> cam = Camera("c", 21, 21, np.array([[10., 0, 10], [0, 10., 10], [0, 0, 1]]),
+    ...              np.zeros(5), np.eye(3), np.zeros(3))
+    >>> mask = np.zeros((21, 21), np.uint8); mask[8:13, 8:13] = 255
+    >>> field = SilhouetteField([cam], [mask])
+    >>> d, g = field(np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 1.0]]))
+    >>> d.round(3).tolist(), g[1, 0].round(2).tolist()
+    ([[0.0], [0.4]], [1.0, 0.0, -0.2])
+    """
+
+    def __init__(self, cameras, masks):
+        cameras, masks = list(cameras), list(masks)
+        if len(cameras) != len(masks):
+            raise ValueError(f"{len(cameras)} cameras but {len(masks)} masks")
+        self.cameras = []
+        self._tables = []
+        for cam, mask in zip(cameras, masks):
+            if mask is None:
+                continue
+            mask = np.asarray(mask)
+            if mask.shape != (cam.height, cam.width):
+                raise ValueError(f"camera '{cam.id}': mask {mask.shape} is not (height, width) "
+                                 f"({cam.height}, {cam.width})")
+            person = mask != 0
+            if not person.any():
+                continue
+            background = np.where(person, 0, 255).astype(np.uint8)
+            self.cameras.append(cam)
+            self._tables.append(cv2.distanceTransform(background, cv2.DIST_L2,
+                                                      cv2.DIST_MASK_PRECISE).astype(np.float64))
+
+    def __len__(self):
+        return len(self.cameras)
+
+    def __call__(self, points):
+        """Distances (n, C) in metres and their gradients (n, C, 3) at `points` (n, 3).
+
+        C counts the cameras with a silhouette. A point at or behind a
+        camera gets distance 0 and gradient 0 there (that camera cannot judge it).
+        """
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        n, c = len(points), len(self.cameras)
+        dist = np.zeros((n, c))
+        grad = np.zeros((n, c, 3))
+        for k, (cam, table) in enumerate(zip(self.cameras, self._tables)):
+            uv, z = project(cam, points)
+            ahead = z > 0
+            if not ahead.any():
+                continue
+            u, v, z = uv[ahead, 0], uv[ahead, 1], z[ahead]
+            h, w = table.shape
+            uc, vc = np.clip(u, 0, w - 1), np.clip(v, 0, h - 1)
+            off_u, off_v = u - uc, v - vc
+            s = GRADIENT_STEP_PX
+            at = np.stack([np.concatenate([vc, vc, vc, vc - s, vc + s]),
+                           np.concatenate([uc, uc - s, uc + s, uc, uc])])
+            vals = map_coordinates(table, at, order=1, mode="nearest").reshape(5, -1)
+            off = np.hypot(off_u, off_v)
+            d_px = vals[0] + off
+            du = (vals[2] - vals[1]) / (2 * s)
+            dv = (vals[4] - vals[3]) / (2 * s)
+            beyond = off > 0
+            # Off the image the distance grows along the way back to the border.
+            du = np.where(beyond, du + off_u / np.maximum(off, 1e-12), du)
+            dv = np.where(beyond, dv + off_v / np.maximum(off, 1e-12), dv)
+            focal = 0.5 * (cam.K[0, 0] + cam.K[1, 1])
+            xc = points[ahead] @ cam.R.T + cam.t
+            # d(u, v)/d x_cam of the pinhole, then d x_cam / d X = R.
+            duv = np.zeros((len(z), 2, 3))
+            duv[:, 0, 0] = cam.K[0, 0] / z
+            duv[:, 0, 2] = -cam.K[0, 0] * xc[:, 0] / z ** 2
+            duv[:, 1, 1] = cam.K[1, 1] / z
+            duv[:, 1, 2] = -cam.K[1, 1] * xc[:, 1] / z ** 2
+            g_cam = (z / focal)[:, None] * (du[:, None] * duv[:, 0] + dv[:, None] * duv[:, 1])
+            g_cam[:, 2] += d_px / focal
+            dist[ahead, k] = d_px * z / focal
+            grad[ahead, k] = g_cam @ cam.R
+        return dist, grad

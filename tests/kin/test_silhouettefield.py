@@ -1,0 +1,80 @@
+"""Tests of reebkin.kin.silhouettefield: distance of points from a frame's silhouettes."""
+
+import numpy as np
+import pytest
+
+from reebkin.camera import Camera, project
+from reebkin.kin.silhouettefield import SilhouetteField
+
+SIZE = 101
+
+
+def _camera(eye, centre=(0.0, 0.0, 0.0), focal=100.0, cid="c"):
+    """A pinhole camera at `eye` looking at `centre` (OpenCV axes, det R = +1)."""
+    eye, centre = np.asarray(eye, float), np.asarray(centre, float)
+    z = (centre - eye) / np.linalg.norm(centre - eye)
+    up = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(z, up)
+    x /= np.linalg.norm(x)
+    R = np.stack([x, np.cross(z, x), z])
+    K = np.array([[focal, 0, SIZE // 2], [0, focal, SIZE // 2], [0, 0, 1.0]])
+    return Camera(cid, SIZE, SIZE, K, np.zeros(5), R, -R @ eye)
+
+
+def _disc_mask(camera, centre, radius_px):
+    """A round silhouette of `radius_px` pixels around the projection of `centre`."""
+    (u, v), = project(camera, np.asarray(centre, float)[None])[0]
+    rows, cols = np.mgrid[:SIZE, :SIZE]
+    return (np.hypot(cols - u, rows - v) <= radius_px).astype(np.uint8) * 255
+
+
+def test_inside_is_zero_and_outside_is_the_gap_in_metres_at_the_depth():
+    cam = _camera([0, 0, -2.0])
+    field = SilhouetteField([cam], [_disc_mask(cam, [0, 0, 0], 10)])
+    # 10 px at 2 m with f = 100 is 0.2 m; a point 0.5 m off axis lies 0.3 m outside.
+    d, _ = field(np.array([[0.05, 0.0, 0.0], [0.5, 0.0, 0.0]]))
+    np.testing.assert_allclose(d[:, 0], [0.0, 0.3], atol=0.012)
+
+
+def test_gradient_matches_finite_differences_outside():
+    cams = [_camera([0, 0, -2.0], cid="a"), _camera([2.0, 0.3, 0.0], cid="b")]
+    field = SilhouetteField(cams, [_disc_mask(c, [0, 0, 0], 8) for c in cams])
+    p = np.array([[0.31, 0.27, 0.18]])
+    _, g = field(p)
+    h = 1e-3
+    num = np.stack([(field(p + h * e)[0] - field(p - h * e)[0])[0] / (2 * h)
+                    for e in np.eye(3)], axis=1)
+    np.testing.assert_allclose(g[0], num, atol=0.05)
+    assert np.all(np.linalg.norm(g[0], axis=1) > 0.5)
+
+
+def test_off_the_image_the_distance_keeps_growing():
+    cam = _camera([0, 0, -2.0])
+    field = SilhouetteField([cam], [_disc_mask(cam, [0, 0, 0], 5)])
+    d, g = field(np.array([[2.0, 0.0, 0.0], [3.0, 0.0, 0.0]]))
+    assert d[1, 0] > d[0, 0] > 1.0
+    assert g[1, 0] @ np.array([1.0, 0, 0]) > 0.5
+
+
+@pytest.mark.parametrize("mask", [None, np.zeros((SIZE, SIZE), np.uint8)])
+def test_a_camera_without_silhouette_says_nothing(mask):
+    cam = _camera([0, 0, -2.0])
+    field = SilhouetteField([cam], [mask])
+    assert len(field) == 0
+    d, g = field(np.zeros((4, 3)))
+    assert d.shape == (4, 0) and g.shape == (4, 0, 3)
+
+
+def test_a_point_behind_the_camera_is_not_judged_by_it():
+    cam = _camera([0, 0, -2.0])
+    field = SilhouetteField([cam], [_disc_mask(cam, [0, 0, 0], 5)])
+    d, g = field(np.array([[0.0, 0.0, -3.0]]))
+    assert d[0, 0] == 0.0 and np.all(g == 0.0)
+
+
+def test_wrong_mask_size_and_count_are_value_errors():
+    cam = _camera([0, 0, -2.0])
+    with pytest.raises(ValueError, match="mask"):
+        SilhouetteField([cam], [np.zeros((5, 5), np.uint8)])
+    with pytest.raises(ValueError, match="masks"):
+        SilhouetteField([cam], [])
