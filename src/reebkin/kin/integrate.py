@@ -132,12 +132,13 @@ class IntegrateParams:
                                     minimum=0.0)
     chain_pose_fit: str = param("none", "Method 'chains': 'none' keeps each frame's joints as "
                                 "read off its Reeb graph; 'volume' then fits them, frame by "
-                                "frame, into the frame's own visual hull (bones inside it by a "
-                                "share of their learnt thickness, every hull voxel explained by "
-                                "a bone, end joints at the own graph's end nodes, continuity in "
-                                "time; reebkin.kin.shapefit), so that a limb the graph lost is "
-                                "still placed in the body; needs the hulls (reebkin integrate "
-                                "--hulls).", choices=_POSE_FITS)
+                                "frame, to the frame's own shape (bones inside its visual hull by "
+                                "a share of their learnt thickness and inside every camera's "
+                                "silhouette, held to the Reeb-graph joints and the previous "
+                                "frame where the data agree; reebkin.kin.shapefit), so that a "
+                                "limb the graph lost is still placed in the body; needs the "
+                                "hulls (reebkin integrate --hulls) and reads the silhouettes "
+                                "the hull was carved from (--silhouettes).", choices=_POSE_FITS)
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)

@@ -96,7 +96,7 @@ class ShapeFitWeights:
     coverage: float = 0.0
     ends: float = 0.3
     time: float = 0.1
-    prior: float = 0.2
+    prior: float = 0.1
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -362,7 +362,8 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     (:class:`_Articulation`): a link's length is its offset's, exact. The
     residuals are
 
-    * inside: per bone sample ``max(sdf(p) + DEPTH_SHARE * radius, 0)``;
+    * inside: per bone sample ``max(sdf(p) + DEPTH_SHARE * radius, 0)``, the depth
+      tapering linearly to half a voxel at an end joint (which lies just under the surface);
     * silhouettes: per bone sample and camera ``max(d_c(p) - SILHOUETTE_MARGIN_M, 0)``,
       ``d_c`` the distance from camera c's silhouette in metres at the
       sample's depth (:class:`~reebkin.kin.silhouettefield.SilhouetteField`);
@@ -409,7 +410,13 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     links = np.flatnonzero(parents >= 0)
     # Both ends included: a root (the pelvis) is a bone end too.
     t = np.arange(BONE_SAMPLES + 1) / BONE_SAMPLES
-    depth = DEPTH_SHARE * np.repeat(radii[links], len(t))
+    # An end joint (a hand's, a foot's, the head's end) lies just under the body's surface: its
+    # bone's required depth tapers to half a voxel (the hull's resolution) there.
+    tip = ~np.isin(links, parents)
+    taper = np.where(tip[:, None], 1.0 - t[None], 1.0).ravel()
+    full = DEPTH_SHARE * np.repeat(radii[links], len(t))
+    floor = np.minimum(0.5 * field.voxel_size, full)
+    depth = floor + (full - floor) * taper
     ta = np.tile(1.0 - t, len(links))
     sample_a = np.repeat(parents[links], len(t))
     sample_b = np.repeat(links, len(t))
