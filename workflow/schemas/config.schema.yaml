@@ -813,10 +813,11 @@ properties:
         - none
         - volume
         description: 'Method ''chains'': ''none'' keeps each frame''s joints as read off its Reeb graph;
-          ''volume'' then fits them, frame by frame, into the frame''s own visual hull (bones inside it
-          by a share of their learnt thickness, every hull voxel explained by a bone, end joints at the
-          own graph''s end nodes, continuity in time; reebkin.kin.shapefit), so that a limb the graph
-          lost is still placed in the body; needs the hulls (reebkin integrate --hulls).'
+          ''volume'' then fits them, frame by frame, to the frame''s own shape (bones inside its visual
+          hull by a share of their learnt thickness and inside every camera''s silhouette, held to the
+          Reeb-graph joints and the previous frame where the data agree; reebkin.kin.shapefit), so that
+          a limb the graph lost is still placed in the body; needs the hulls (reebkin integrate --hulls)
+          and reads the silhouettes the hull was carved from (--silhouettes).'
         default: none
       bvh_order:
         type: string
