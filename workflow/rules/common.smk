@@ -408,7 +408,7 @@ def get_check_inputs(wildcards):
 
 
 def get_studio_input_files(dataset):
-    """Every file of a studio that some rule declares as input: the union of the rules' inputs."""
+    """Every file of a studio that the rules declare as inputs (the union of their inputs)."""
     studio = get_studio(dataset)
     files = [studio.manifest, *studio.input_files(), *studio.groundtruth_files()]
     if studio.needs_cameras:
