@@ -143,9 +143,13 @@ def dataset_row(results, resources, dataset, source):
         "inside": out["inside_pct"] >= inside_target, "swaps": out["lr_swaps"] == 0,
     }
     wanted = applicable(source, has_gt)
+    # A criterion whose table is not (yet) written is '?', not a failure.
+    measured = {"inside": quality.is_file(), "swaps": quality.is_file()}
     for key in TARGETS:
-        out[key] = ("pass" if checks[key] else "FAIL") if key in wanted else "-"
-    out["all"] = "pass" if all(checks[k] for k in wanted) else "FAIL"
+        out[key] = "-" if key not in wanted else "?" if not measured.get(key, True) else \
+            "pass" if checks[key] else "FAIL"
+    states = {out[k] for k in wanted}
+    out["all"] = "FAIL" if "FAIL" in states else "?" if "?" in states else "pass"
     return out
 
 
