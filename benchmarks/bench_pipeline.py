@@ -49,7 +49,8 @@ BIN = Path(sys.executable).parent
 # Benchmark directory of a rule -> the reebkin command its job runs.
 COMMAND = {"silhouettes": "silhouettes", "hull": "hull", "mesh": "mesh", "reeb": "reeb",
            "select": "select", "fit": "fit", "kin": "cluster", "integrate": "integrate",
-           "baselines": "baseline", "eval": "evaluate", "figures": "figures"}
+           "baselines": "baseline", "eval": "evaluate", "figures": "figures", "pictures": "picture",
+           "indices": "gather", "tables": "gather"}
 # The in-stage time a stage logs at the end of a per-frame or per-camera line.
 _STEPS = re.compile(r"(\d+) of (\d+) steps \(100%\) done")
 # The stages that run per frame (the rest run per interval, per method or once).
