@@ -22,11 +22,11 @@ hull's unit); the jitter is in the unit of the positions given per second
 squared (the quality stage passes millimetres: mm/s^2).
 """
 
-import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..camera import project
+from ..hull.silhouette import distance_to_silhouette
 
 __all__ = ["SILHOUETTE_TOLERANCE_M", "HULL_TOLERANCE_M", "BONE_SAMPLES", "SilhouetteDistance",
            "silhouette_distance", "silhouette_inside", "HullDistance", "bone_samples", "bone_inside_hull",
@@ -104,17 +104,9 @@ class SilhouetteDistance:
             if mask is None:
                 self._tables.append(None)
                 continue
-            mask = np.asarray(mask)
-            if mask.shape != (cam.height, cam.width):
-                raise ValueError(f"camera '{cam.id}': mask {mask.shape} is not (height, width) "
-                                 f"({cam.height}, {cam.width})")
-            person = mask != 0
-            if not person.any():
-                # No silhouette pixel anywhere: every point is infinitely far from one.
-                self._tables.append(np.full(mask.shape, np.inf, np.float32))
-                continue
-            background = np.where(person, 0, 255).astype(np.uint8)
-            self._tables.append(cv2.distanceTransform(background, cv2.DIST_L2, cv2.DIST_MASK_PRECISE))
+            table = distance_to_silhouette(cam, mask)
+            # No silhouette pixel anywhere: every point is infinitely far from one.
+            self._tables.append(np.full((cam.height, cam.width), np.inf, np.float32) if table is None else table)
 
     def distance_m(self, points):
         """Distance of each point from each camera's silhouette, metres at the point's depth.

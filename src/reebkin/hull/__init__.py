@@ -7,9 +7,9 @@ silhouette and hull stages stay cheap.
 from .carve import (HullCarver, HullParams, VisualHull, carve, common_view_bounds, load_dropped, load_hull,
                     save_hull)
 from .consistency import INCONSISTENT_SHARE, most_inconsistent, removed_shares
-from .silhouette import (SilhouetteExtractor, SilhouetteParams, extract_silhouette, read_camera_frames,
+from .silhouette import (SilhouetteExtractor, distance_to_silhouette, SilhouetteParams, extract_silhouette, read_camera_frames,
                          read_image)
 
 __all__ = ["HullCarver", "HullParams", "VisualHull", "carve", "common_view_bounds", "load_dropped",
            "load_hull", "save_hull", "INCONSISTENT_SHARE", "most_inconsistent", "removed_shares",
-           "SilhouetteExtractor", "SilhouetteParams", "extract_silhouette", "read_camera_frames", "read_image"]
+           "SilhouetteExtractor", "SilhouetteParams", "distance_to_silhouette", "extract_silhouette", "read_camera_frames", "read_image"]

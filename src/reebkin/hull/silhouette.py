@@ -27,7 +27,7 @@ from ..errors import ReebkinError
 from ..params import param
 
 __all__ = ["SilhouetteParams", "SilhouetteExtractor", "extract_silhouette", "read_image",
-           "read_camera_frames"]
+           "read_camera_frames", "distance_to_silhouette"]
 
 log = logging.getLogger(__name__)
 
@@ -307,3 +307,43 @@ def read_camera_frames(dataset, camera, frames):
         raise ReebkinError(f"{studio.manifest}: camera '{camera}' is not listed (cameras: "
                            f"{list(studio.cameras)}); pass one of them")
     yield from read(studio, camera, frames)
+
+
+def distance_to_silhouette(camera, mask):
+    """Each pixel's distance (pixels) to the nearest silhouette pixel of one camera's mask.
+
+    Parameters
+    ----------
+    camera : reebkin.camera.Camera
+        The camera the mask belongs to (its image size is checked).
+    mask : (height, width) array
+        Nonzero on the person.
+
+    Returns
+    -------
+    table : (height, width) float32 or None
+        0 on the silhouette; None when the mask has no silhouette pixel.
+
+    Raises
+    ------
+    ValueError
+        When the mask is not the camera's image size.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> cam = SimpleNamespace(id="c", width=4, height=1)
+    >>> distance_to_silhouette(cam, np.array([[1, 0, 0, 0]])).tolist()
+    [[0.0, 1.0, 2.0, 3.0]]
+    >>> distance_to_silhouette(cam, np.zeros((1, 4))) is None
+    True
+    """
+    mask = np.asarray(mask)
+    if mask.shape != (camera.height, camera.width):
+        raise ValueError(f"camera '{camera.id}': mask {mask.shape} is not (height, width) "
+                         f"({camera.height}, {camera.width})")
+    person = mask != 0
+    if not person.any():
+        return None
+    background = np.where(person, 0, 255).astype(np.uint8)
+    return cv2.distanceTransform(background, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)

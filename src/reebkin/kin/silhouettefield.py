@@ -10,11 +10,11 @@ nearest silhouette pixel, zero inside the silhouette, and its derivative with
 respect to the point.
 """
 
-import cv2
 import numpy as np
 from scipy.ndimage import map_coordinates
 
 from ..camera import project
+from ..hull.silhouette import distance_to_silhouette
 
 __all__ = ["SilhouetteField"]
 
@@ -67,19 +67,10 @@ class SilhouetteField:
         self.cameras = []
         self._tables = []
         for cam, mask in zip(cameras, masks):
-            if mask is None:
-                continue
-            mask = np.asarray(mask)
-            if mask.shape != (cam.height, cam.width):
-                raise ValueError(f"camera '{cam.id}': mask {mask.shape} is not (height, width) "
-                                 f"({cam.height}, {cam.width})")
-            person = mask != 0
-            if not person.any():
-                continue
-            background = np.where(person, 0, 255).astype(np.uint8)
-            self.cameras.append(cam)
-            self._tables.append(cv2.distanceTransform(background, cv2.DIST_L2,
-                                                      cv2.DIST_MASK_PRECISE).astype(np.float64))
+            table = None if mask is None else distance_to_silhouette(cam, mask)
+            if table is not None:
+                self.cameras.append(cam)
+                self._tables.append(table.astype(np.float64))
 
     def __len__(self):
         return len(self.cameras)
