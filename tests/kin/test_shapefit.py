@@ -1,11 +1,17 @@
 """Tests of reebkin.kin.shapefit: the structure fitted into each frame's volume."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
 from reebkin.kin.shapefit import (ShapeFitWeights, VolumeField, _Articulation, fit_frame,
                                   fit_volumes, link_radii)
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _cameras import look_at  # noqa: E402
 
 VOXEL = 0.01
 
@@ -153,17 +159,7 @@ def test_fit_volumes_rejects_mismatched_inputs():
 
 
 def _look_at(eye, centre, size=120, focal=150.0, cid="c"):
-    """A pinhole camera at `eye` looking at `centre` (OpenCV axes, det R = +1)."""
-    from reebkin.camera import Camera
-
-    eye, centre = np.asarray(eye, float), np.asarray(centre, float)
-    z = (centre - eye) / np.linalg.norm(centre - eye)
-    up = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    x = np.cross(z, up)
-    x /= np.linalg.norm(x)
-    R = np.stack([x, np.cross(z, x), z])
-    K = np.array([[focal, 0, size / 2], [0, focal, size / 2], [0, 0, 1.0]])
-    return Camera(cid, size, size, K, np.zeros(5), R, -R @ eye)
+    return look_at(eye, centre, size=size, focal=focal, cid=cid)
 
 
 def _silhouettes(occupancy, cameras):

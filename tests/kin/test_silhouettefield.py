@@ -1,24 +1,22 @@
 """Tests of reebkin.kin.silhouettefield: distance of points from a frame's silhouettes."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from reebkin.camera import Camera, project
+from reebkin.camera import project
 from reebkin.kin.silhouettefield import SilhouetteField
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _cameras import look_at  # noqa: E402
 
 SIZE = 101
 
 
 def _camera(eye, centre=(0.0, 0.0, 0.0), focal=100.0, cid="c"):
-    """A pinhole camera at `eye` looking at `centre` (OpenCV axes, det R = +1)."""
-    eye, centre = np.asarray(eye, float), np.asarray(centre, float)
-    z = (centre - eye) / np.linalg.norm(centre - eye)
-    up = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    x = np.cross(z, up)
-    x /= np.linalg.norm(x)
-    R = np.stack([x, np.cross(z, x), z])
-    K = np.array([[focal, 0, SIZE // 2], [0, focal, SIZE // 2], [0, 0, 1.0]])
-    return Camera(cid, SIZE, SIZE, K, np.zeros(5), R, -R @ eye)
+    return look_at(eye, centre, size=SIZE, focal=focal, principal=SIZE // 2, cid=cid)
 
 
 def _disc_mask(camera, centre, radius_px):
