@@ -46,7 +46,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
 from _common import print_markdown, write_csv
-from bench_regression import MATCHED_PCT, MAX_JOINTS, RATIO, EDIST_PCT, is_development
+from bench_regression import MATCHED_PCT, MAX_JOINTS, RATIO, EDIST_PCT, read_summary, is_development
 
 #: Share of joints inside every silhouette: synthetic clips, the real capture (issue #14).
 INSIDE_SYNTHETIC_PCT, INSIDE_REAL_PCT = 99.0, 98.0
@@ -63,11 +63,6 @@ KEYS = ["set", "dataset", "source", "body", "frames", "height_mm", "joints", "ed
 CSV_KEYS = KEYS[:7] + ["edist_mm", "matched_mm", "cylinder_matched_mm", "kimimaro_budget_matched_mm"] + KEYS[7:] + [
     "results", "resources"]
 TARGETS = ("edist", "matched", "n_joints", "ratios", "inside", "swaps")
-
-
-def _summary(path):
-    table = pd.read_csv(path, sep="\t")
-    return dict(zip(table["criterion"], table["mean"]))
 
 
 def _run_datasets(results):
@@ -113,12 +108,12 @@ def dataset_row(results, resources, dataset, source):
     subject = Path(resources) / dataset / "groundtruth" / "subject.json"
     height = float(json.loads(subject.read_text())["height_mm"]) if subject.is_file() else math.nan
     out = {"set": "development" if _development(source) else "regression", "dataset": dataset,
-           "source": _label(source), "body": source.get("body", "adult") or "adult", "height_mm": height,
+           "source": _label(source), "body": "-" if source.get("kind") == "studio" else source.get("body", "adult") or "adult", "height_mm": height,
            "results": str(results)}
     for key in KEYS[6:14] + CSV_KEYS[7:11]:
         out.setdefault(key, math.nan)
     if has_gt:
-        s = {m: _summary(p) for m, p in summaries.items() if p.is_file()}
+        s = {m: read_summary(p) for m, p in summaries.items() if p.is_file()}
         r = s["reebkin"]
         if not height == height:
             height = out["height_mm"] = 100.0 * r["edist_mm"] / r["edist_pct_height"]

@@ -36,7 +36,8 @@ KEYS = ["set", "dataset", "clip", "body", "frames", "height_mm", "joints", "edis
         "ratio_kimimaro", "pass_edist", "pass_matched", "pass_joints", "pass_ratios", "pass_all"]
 
 
-def _summary(path):
+def read_summary(path):
+    """{criterion: mean} of one method's summary.tsv."""
     table = pd.read_csv(path, sep="\t")
     return dict(zip(table["criterion"], table["mean"]))
 
@@ -62,7 +63,7 @@ def row(dataset, results, resources):
     paths = {m: base / f"{m}.summary.tsv" for m in METHODS}
     if not all(p.is_file() for p in paths.values()):
         return None
-    s = {m: _summary(p) for m, p in paths.items()}
+    s = {m: read_summary(p) for m, p in paths.items()}
     # A sweep point that changes the synthesis has its own dataset; the others share their base's.
     own = Path(resources) / dataset
     source, height = _source(own if own.is_dir() else Path(resources) / dataset.split("@")[0])
