@@ -15,6 +15,7 @@ dependencies:
   - pyyaml>=6
   - jsonschema>=4
   - networkx>=3.2
+  - lazy_loader>=0.4
   - matplotlib>=3.8
   - imageio>=2.34
   - pytest>=8

@@ -237,3 +237,16 @@ def test_fit_volumes_reads_silhouettes_of_a_frame_shape():
     from reebkin.kin.silhouettefield import SilhouetteField
 
     assert np.max(SilhouetteField(cams, shape.masks)(_bones(both[0]))[0]) < 0.02
+
+
+@pytest.mark.parametrize("r", [0.0, 1e-9, -0.004, 0.03, -0.2, 1.5])
+def test_soft_l1_residual_squares_to_the_loss_and_its_jacobian_matches(r):
+    from reebkin.kin.shapefit import _soft_l1, _soft_l1_jacobian
+    f = 0.03
+    out = _soft_l1(np.array([r]), f)[0]
+    assert out * out == pytest.approx(2 * f * f * (np.sqrt(1 + (r / f) ** 2) - 1), abs=1e-15)
+    assert np.sign(out) == np.sign(r)
+    h = 1e-7
+    numeric = (_soft_l1(np.array([r + h]), f)[0] - _soft_l1(np.array([r - h]), f)[0]) / (2 * h)
+    gain = _soft_l1_jacobian(np.array([r]), np.ones((1, 1)), f)[0, 0]
+    assert gain == pytest.approx(numeric, rel=1e-4, abs=1e-6)

@@ -1,44 +1,27 @@
 """Evaluation against motion capture and the two baselines (paper Sec 3.2).
 
-``criteria`` (Edist, Vdist and companions) and ``cylinder`` (the paper's
-cylinder-model baseline) are imported here; ``skeleton_peer`` (kimimaro),
-``plausibility`` (criteria without ground truth, OpenCV) and ``figures`` and
-``overlay`` (matplotlib) load their libraries lazily, on first use of one of
-their names.
+``criteria`` (Edist, Vdist and companions), ``cylinder`` (the paper's
+cylinder-model baseline), ``skeleton_peer`` (kimimaro), ``plausibility``
+(criteria without ground truth, OpenCV) and ``figures`` and ``overlay``
+(matplotlib). Each loads on first use of one of its names.
 """
 
-import importlib
+import lazy_loader
 
-from .criteria import (HUMAN_END_POINTS, EvaluateParams, FrameCriteria, Topology, edist, frame_criteria,
-                       link_length_cv, matched_error, nearest_distances, point_segment_distances,
-                       reverse_distance, summarize, topology, vdist)
-from .cylinder import CHAINS, CylinderFitter, CylinderModel, CylinderParams, fit_cylinder_model, hull_height
-
-_LAZY = {
-    "PeerParams": "skeleton_peer", "SkeletonPeer": "skeleton_peer", "skeleton_peer": "skeleton_peer",
-    "skeletonize_hull": "skeleton_peer", "reduce_to_budget": "skeleton_peer",
-    "plot_criteria": "figures", "plot_structures": "figures", "animate_structures": "figures",
-    "plot_summary_table": "figures",
-    "SILHOUETTE_TOLERANCE_M": "plausibility", "HULL_TOLERANCE_M": "plausibility", "BONE_SAMPLES": "plausibility",
-    "SilhouetteDistance": "plausibility", "silhouette_distance": "plausibility", "silhouette_inside": "plausibility",
-    "HullDistance": "plausibility", "bone_samples": "plausibility", "bone_inside_hull": "plausibility",
-    "acceleration_magnitude": "plausibility", "jitter_rms_acceleration": "plausibility",
-    "left_right_pairs": "plausibility", "left_right_swaps": "plausibility",
-    "branch_colors": "overlay", "spread_cameras": "overlay", "mask_picture": "overlay", "draw_structure": "overlay",
-    "crop_box": "overlay", "plot_overlay": "overlay", "animate_overlay": "overlay",
-}
-
-__all__ = [
-    "HUMAN_END_POINTS", "EvaluateParams", "FrameCriteria", "Topology", "edist", "frame_criteria",
-    "link_length_cv", "matched_error", "nearest_distances", "point_segment_distances", "reverse_distance",
-    "summarize", "topology", "vdist",
-    "CHAINS", "CylinderFitter", "CylinderModel", "CylinderParams", "fit_cylinder_model", "hull_height",
-    *_LAZY,
-]
-
-
-def __getattr__(name):
-    if name in _LAZY:
-        module = importlib.import_module(f".{_LAZY[name]}", __name__)
-        return module if name == _LAZY[name] else getattr(module, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# Submodules load on first use: a stage pays only for the libraries its own modules need.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__, submodules=["skeleton_peer"], submod_attrs={
+    "criteria": ["HUMAN_END_POINTS", "EvaluateParams", "FrameCriteria", "Topology", "edist",
+                 "frame_criteria", "link_length_cv", "matched_error", "nearest_distances",
+                 "point_segment_distances", "reverse_distance", "summarize", "topology", "vdist"],
+    "cylinder": ["CHAINS", "CylinderFitter", "CylinderModel", "CylinderParams",
+                 "fit_cylinder_model", "hull_height"],
+    "skeleton_peer": ["PeerParams", "SkeletonPeer", "skeletonize_hull", "reduce_to_budget"],
+    "figures": ["plot_criteria", "plot_structures", "animate_structures", "plot_summary_table"],
+    "plausibility": ["SILHOUETTE_TOLERANCE_M", "HULL_TOLERANCE_M", "BONE_SAMPLES",
+                     "SilhouetteDistance", "silhouette_distance", "silhouette_inside",
+                     "HullDistance", "bone_samples", "bone_inside_hull", "acceleration_magnitude",
+                     "jitter_rms_acceleration", "left_right_pairs", "left_right_swaps"],
+    "overlay": ["branch_colors", "spread_cameras", "mask_picture", "draw_structure", "crop_box",
+                "plot_overlay", "animate_overlay"],
+})

@@ -4,12 +4,13 @@ Only numpy, OpenCV and reebkin itself are imported here, so the cheap
 silhouette and hull stages stay cheap.
 """
 
-from .carve import (HullCarver, HullParams, VisualHull, carve, common_view_bounds, load_dropped, load_hull,
-                    save_hull)
-from .consistency import INCONSISTENT_SHARE, most_inconsistent, removed_shares
-from .silhouette import (SilhouetteExtractor, distance_to_silhouette, SilhouetteParams, extract_silhouette, read_camera_frames,
-                         read_image)
+import lazy_loader
 
-__all__ = ["HullCarver", "HullParams", "VisualHull", "carve", "common_view_bounds", "load_dropped",
-           "load_hull", "save_hull", "INCONSISTENT_SHARE", "most_inconsistent", "removed_shares",
-           "SilhouetteExtractor", "SilhouetteParams", "distance_to_silhouette", "extract_silhouette", "read_camera_frames", "read_image"]
+# Submodules load on first use: a stage pays only for the libraries its own modules need.
+__getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
+    "carve": ["HullCarver", "HullParams", "VisualHull", "carve", "common_view_bounds",
+              "load_dropped", "load_hull", "save_hull"],
+    "consistency": ["INCONSISTENT_SHARE", "most_inconsistent", "removed_shares"],
+    "silhouette": ["SilhouetteExtractor", "distance_to_silhouette", "SilhouetteParams",
+                   "extract_silhouette", "read_camera_frames", "read_image"],
+})

@@ -23,47 +23,36 @@ down the side of the surface; ``shapefit``: a frame's joints fitted into its
 own visual hull.
 """
 
-from .bodyparts import BRANCHES
-from .rigid import minimal_rotation, node_velocities
-from .cluster import (ClusterParams, PiecewiseStructure, cluster_segments,
-                      distance_variation, label_branches, load_structure,
-                      piecewise_structure, save_structure, segment_chains, velocity_correlation)
-from .deform import (DeformParams, DeformResult, Deformer, FitResult, deform, fit_interval,
-                     level_of, spring_pairs)
-from .select import (Intervals, Qualification, SelectParams, centrality, choose_intervals,
-                     load_intervals, qualify, save_intervals, strict_failure)
-from .integrate import (IntegrateParams, KinematicStructure, bvh_pose, carry_points,
-                        choose_branches, consistent_labels, export_bvh, fk_deviation, human_trunk,
-                        integrate_structures, snap_to_graph,
-                        write_joints_table, write_structure_json)
-from .simcache import SimilarityCache
-from .chains import ChainStructure, chain_structure
-from .framegraph import branch_paths, frame_branches, label_ends
-from .polyline import compass_walk, corners
-from .laterality import facing_from_branches
-from .limbroots import nearest_point_to_lines
-from .ik import two_link_ik
-from .trunkframe import trunk_frames
-from .tracks import smooth_tracks
-from .narrowing import wrist_arc
-from .refine import RefineWeights, refine_frame
-from .articulation import impose_lengths
-from .sidearm import is_hanging, side_arm
-from .shapefit import ShapeFitWeights, VolumeField, fit_frame, fit_volumes, link_radii
+import lazy_loader
 
-__all__ = ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "fit_interval",
-           "level_of", "spring_pairs",
-           "Intervals", "Qualification", "SelectParams", "centrality", "choose_intervals", "qualify",
-           "strict_failure", "save_intervals", "load_intervals", "SimilarityCache",
-           "BRANCHES", "ClusterParams", "PiecewiseStructure", "cluster_segments",
-           "distance_variation", "label_branches", "load_structure", "node_velocities",
-           "piecewise_structure", "save_structure", "segment_chains", "velocity_correlation",
-           "IntegrateParams", "KinematicStructure", "bvh_pose", "carry_points", "choose_branches",
-           "export_bvh", "fk_deviation", "human_trunk", "integrate_structures",
-           "minimal_rotation", "snap_to_graph", "write_joints_table", "write_structure_json",
-           "ChainStructure", "branch_paths", "chain_structure", "compass_walk", "corners",
-           "consistent_labels", "facing_from_branches", "frame_branches",
-           "label_ends", "nearest_point_to_lines", "smooth_tracks", "trunk_frames", "two_link_ik",
-           "wrist_arc", "RefineWeights", "impose_lengths", "refine_frame", "is_hanging",
-           "side_arm", "ShapeFitWeights", "VolumeField", "fit_frame", "fit_volumes",
-           "link_radii"]
+# The submodules are imported on first use, so that a stage importing one module
+# does not pay for every library the others need (scipy.optimize, scipy.signal).
+__getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
+    "bodyparts": ["BRANCHES"],
+    "rigid": ["minimal_rotation", "node_velocities"],
+    "cluster": ["ClusterParams", "PiecewiseStructure", "cluster_segments", "distance_variation",
+                "label_branches", "load_structure", "piecewise_structure", "save_structure",
+                "segment_chains", "velocity_correlation"],
+    "deform": ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "fit_interval",
+               "level_of", "spring_pairs"],
+    "select": ["Intervals", "Qualification", "SelectParams", "centrality", "choose_intervals",
+               "load_intervals", "qualify", "save_intervals", "strict_failure"],
+    "integrate": ["IntegrateParams", "KinematicStructure", "bvh_pose", "carry_points",
+                  "choose_branches", "consistent_labels", "export_bvh", "fk_deviation",
+                  "human_trunk", "integrate_structures", "snap_to_graph", "write_joints_table",
+                  "write_structure_json"],
+    "simcache": ["SimilarityCache"],
+    "chains": ["ChainStructure", "chain_structure"],
+    "framegraph": ["branch_paths", "frame_branches", "label_ends"],
+    "polyline": ["compass_walk", "corners"],
+    "laterality": ["facing_from_branches"],
+    "limbroots": ["nearest_point_to_lines"],
+    "ik": ["two_link_ik"],
+    "trunkframe": ["trunk_frames"],
+    "tracks": ["smooth_tracks"],
+    "narrowing": ["wrist_arc"],
+    "refine": ["RefineWeights", "refine_frame"],
+    "articulation": ["impose_lengths"],
+    "sidearm": ["is_hanging", "side_arm"],
+    "shapefit": ["ShapeFitWeights", "VolumeField", "fit_frame", "fit_volumes", "link_radii"],
+})

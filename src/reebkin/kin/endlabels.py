@@ -1,7 +1,6 @@
 """Which end node of a frame's graph is which branch: labels kept through the model's drift."""
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from .bodyparts import FIVE
 from .framegraph import is_five_tree, label_ends
@@ -54,7 +53,7 @@ def neighbour_labels(graphs, end_targets, label_distance):
                 if 0 <= g < n and current[g] is not None:
                     d = np.linalg.norm(current[g][:, None] - ends[f][None], axis=2)
                     cost = cost + NEIGHBOUR_LABEL_WEIGHT * np.where(np.isfinite(d), d, 0.0)
-            rows, cols = linear_sum_assignment(cost)
+            rows, cols = _assignment(cost)
             new = ends[f][cols[np.argsort(rows)]]
             changed |= not np.array_equal(new, labelled[f])
             labelled[f] = new
@@ -67,3 +66,10 @@ def neighbour_labels(graphs, end_targets, label_distance):
             targets[f] = labelled[f]
             relabelled.append(f)
     return targets, relabelled
+
+
+def _assignment(cost):
+    # scipy.optimize costs 0.4 s to import: only the frames that need it pay.
+    from scipy.optimize import linear_sum_assignment
+
+    return linear_sum_assignment(cost)

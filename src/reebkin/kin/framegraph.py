@@ -7,7 +7,6 @@ to its end (:func:`branch_paths`, :func:`frame_branches`).
 """
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 

@@ -27,7 +27,6 @@ import logging
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt, map_coordinates
-from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from ..errors import ReebkinError
@@ -279,6 +278,23 @@ def _right_jacobian(w):
     return np.eye(3) - a[:, None, None] * k + b[:, None, None] * (k @ k)
 
 
+def _soft_l1(r, scale):
+    """Residuals whose squares are the soft-L1 loss ``2 f^2 (sqrt(1 + (r/f)^2) - 1)``."""
+    u = r / scale
+    return scale * np.sign(u) * np.sqrt(2.0 * (np.sqrt(1.0 + u * u) - 1.0))
+
+
+def _soft_l1_jacobian(r, jac, scale):
+    """The Jacobian of :func:`_soft_l1`'s residuals from the raw residuals' `jac`."""
+    u = r / scale
+    s = np.sqrt(1.0 + u * u)
+    root = np.sqrt(2.0 * (s - 1.0))
+    # d r~/d r = |u| / (s sqrt(2 (s - 1))), which tends to 1 at u = 0.
+    small = np.abs(u) < 1e-6
+    gain = np.where(small, 1.0, np.abs(u) / (s * np.where(small, 1.0, root)))
+    return gain[:, None] * jac
+
+
 class _Articulation:
     """Joints of a tree as a function of a root shift and one rotation vector per group.
 
@@ -377,9 +393,11 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     anchors (time, prior) keep every joint that is already consistent with
     the frame where the chains put it, and a limb outside the body moves
     the least way into it. They are minimised by
-    :func:`scipy.optimize.least_squares` (trust-region reflective, soft-L1
-    loss of scale :data:`LOSS_SCALE_M`: a ghost of the hull or a mask with
-    a hole weighs by its size, not its square) with the analytic Jacobian
+    :func:`scipy.optimize.least_squares` (trust-region reflective) with the
+    analytic Jacobian. The data terms go through a soft-L1 loss of scale
+    :data:`LOSS_SCALE_M` (a ghost of the hull or a mask with a hole weighs by
+    its size, not its square; :func:`_soft_l1`); the anchors do not, so they
+    hold a joint however far the data pull it
     (the fields' gradients and the articulation's motion).
 
     References
@@ -482,6 +500,11 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
                    + sk[:, None, None] * per_joint[links[k]])
             res.append(scale["coverage"] * np.where(on, rc, 0.0))
             jac.append(scale["coverage"] * on[:, None] * np.einsum("qc,qcn->qn", u, dq))
+        # The robust loss is the data terms' only: the anchors below stay quadratic, so a
+        # joint the data pull far still costs its full displacement.
+        if res:
+            data, data_jac = np.concatenate(res), np.vstack(jac)
+            res, jac = [_soft_l1(data, LOSS_SCALE_M)], [_soft_l1_jacobian(data, data_jac, LOSS_SCALE_M)]
         if len(ends) and w.ends > 0:
             res.append(scale["ends"] * (x[ends] - end_xyz).ravel())
             jac.append(scale["ends"] * per_joint[ends].reshape(-1, art.size))
@@ -494,8 +517,10 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
         cache[key] = (np.concatenate(res), np.vstack(jac), x)
         return cache[key]
 
+    from scipy.optimize import least_squares
+
     fit = least_squares(lambda p: evaluate(p)[0], np.zeros(art.size), jac=lambda p: evaluate(p)[1],
-                        method="trf", loss="soft_l1", f_scale=LOSS_SCALE_M,
+                        method="trf", loss="linear",
                         max_nfev=MAX_EVALUATIONS, x_scale="jac")
     return evaluate(fit.x)[2].copy()
 

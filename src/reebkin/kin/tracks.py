@@ -1,7 +1,6 @@
 """Joint and point tracks over the frames: gaps filled, smoothing, constant lengths."""
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 __all__ = ['smooth_tracks', 'interp_invalid', 'median_lengths']
 

@@ -4,8 +4,11 @@ Importing this package is cheap: scikit-image loads lazily and Open3D only
 when a mesh is decimated, so the Reeb stage can read PLY files quickly.
 """
 
-from .plyio import read_ply, write_ply
-from .surface import MeshParams, SurfaceCheck, check_surface, extract_surface, prepare_surface, taubin_smooth
+import lazy_loader
 
-__all__ = ["MeshParams", "SurfaceCheck", "check_surface", "extract_surface", "prepare_surface", "taubin_smooth",
-           "read_ply", "write_ply"]
+# Submodules load on first use: a stage pays only for the libraries its own modules need.
+__getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
+    "plyio": ["read_ply", "write_ply"],
+    "surface": ["MeshParams", "SurfaceCheck", "check_surface", "extract_surface",
+                "prepare_surface", "taubin_smooth"],
+})

@@ -4,30 +4,15 @@ Importing this package is cheap (numpy and scipy only); pandas is imported by
 :func:`joints_table` when called.
 """
 
-from .bvh import CMU_UNIT_SCALE, read_bvh, write_bvh, write_motion_bvh
-from .deepmimic import humanoid_skeleton, list_clips, load_deepmimic
-from .groundtruth import ROLES, anatomical_joints, body_parts, joints_table, standing_height
-from .retime import heading, loop_motion, resample_motion
-from .skeleton import (
-    EULER_ORDERS,
-    Motion,
-    Skeleton,
-    euler_to_matrix,
-    forward_kinematics,
-    is_end_site,
-    local_rotations,
-    matrix_to_euler,
-    quat_to_matrix,
-    rest_positions,
-    root_positions,
-)
+import lazy_loader
 
-__all__ = [
-    "Skeleton", "Motion", "forward_kinematics", "rest_positions", "local_rotations",
-    "root_positions", "is_end_site", "quat_to_matrix", "euler_to_matrix", "matrix_to_euler",
-    "EULER_ORDERS",
-    "load_deepmimic", "humanoid_skeleton", "list_clips",
-    "loop_motion", "resample_motion", "heading",
-    "read_bvh", "write_bvh", "write_motion_bvh", "CMU_UNIT_SCALE",
-    "joints_table", "anatomical_joints", "body_parts", "standing_height", "ROLES",
-]
+# Submodules load on first use: a stage pays only for the libraries its own modules need.
+__getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
+    "bvh": ["CMU_UNIT_SCALE", "read_bvh", "write_bvh", "write_motion_bvh"],
+    "deepmimic": ["humanoid_skeleton", "list_clips", "load_deepmimic"],
+    "groundtruth": ["ROLES", "anatomical_joints", "body_parts", "joints_table", "standing_height"],
+    "retime": ["heading", "loop_motion", "resample_motion"],
+    "skeleton": ["EULER_ORDERS", "Motion", "Skeleton", "euler_to_matrix", "forward_kinematics",
+                 "is_end_site", "local_rotations", "matrix_to_euler", "quat_to_matrix",
+                 "rest_positions", "root_positions"],
+})

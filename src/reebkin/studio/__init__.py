@@ -7,17 +7,16 @@ library's frame (Y up, metres). :func:`check_studio` lists every problem of a
 directory before a run (``reebkin check``).
 """
 
-from .axes import UP_AXES, Axes, up_rotation
-from .check import check_studio
-from .calibration import (decompose_pmatrix, image_size, load_cameras, read_opencv, read_panoptic,
-                          read_pmatrix)
-from .inputs import read_camera_frames, read_mask, read_mesh, read_volume, voxelise_mesh
-from .manifest import (CALIBRATION_FORMATS, GROUNDTRUTH_FILES, INPUT_FORMS, MANIFEST_NAMES, VIDEO_SUFFIXES,
-                       CalibrationSource, Studio, load_studio)
-from .problem import Problem, format_table
+import lazy_loader
 
-__all__ = ["UP_AXES", "Axes", "up_rotation", "decompose_pmatrix", "image_size", "load_cameras",
-           "read_opencv", "read_panoptic", "read_pmatrix", "CALIBRATION_FORMATS", "GROUNDTRUTH_FILES",
-           "INPUT_FORMS", "MANIFEST_NAMES", "VIDEO_SUFFIXES", "CalibrationSource", "Studio", "load_studio",
-           "read_camera_frames", "read_mask", "read_mesh", "read_volume", "voxelise_mesh", "check_studio",
-           "Problem", "format_table"]
+# Submodules load on first use: a stage pays only for the libraries its own modules need.
+__getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
+    "axes": ["UP_AXES", "Axes", "up_rotation"],
+    "check": ["check_studio"],
+    "calibration": ["decompose_pmatrix", "image_size", "load_cameras", "read_opencv",
+                    "read_panoptic", "read_pmatrix"],
+    "inputs": ["read_camera_frames", "read_mask", "read_mesh", "read_volume", "voxelise_mesh"],
+    "manifest": ["CALIBRATION_FORMATS", "GROUNDTRUTH_FILES", "INPUT_FORMS", "MANIFEST_NAMES",
+                 "VIDEO_SUFFIXES", "CalibrationSource", "Studio", "load_studio"],
+    "problem": ["Problem", "format_table"],
+})
