@@ -37,10 +37,11 @@ def segment_costs(q):
     n = len(q)
     d = q[None, :] - q[:, None]                                # (i, j, 3) segment vectors
     dd = np.maximum(np.sum(d * d, axis=2), _TINY ** 2)
-    r = q[None, :] - q[:, None]                                # (i, k, 3) points from q[i]
-    lam = np.clip(np.einsum("ikc,ijc->ikj", r, d) / dd[:, None, :], 0.0, 1.0)   # (i, k, j)
-    dist2 = (np.sum(r * r, axis=2)[:, :, None] - 2 * lam * np.einsum("ikc,ijc->ikj", r, d)
-             + lam ** 2 * dd[:, None, :])
+    # The points from q[i], (i, k, 3), are the segment vectors again: one projection serves both.
+    r = d
+    dot = np.einsum("ikc,ijc->ikj", r, d)                      # (i, k, j)
+    lam = np.clip(dot / dd[:, None, :], 0.0, 1.0)
+    dist2 = np.sum(r * r, axis=2)[:, :, None] - 2 * lam * dot + lam ** 2 * dd[:, None, :]
     idx = np.arange(n)
     # Only points between the segment's ends count: i <= k <= j.
     inside = (idx[None, :, None] >= idx[:, None, None]) & (idx[None, :, None] <= idx[None, None, :])
