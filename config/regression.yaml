@@ -95,3 +95,6 @@ datasets:
 synth:
   width: 400
   height: 300
+  # The ring widens only for a clip whose capture volume needs it (the run's 60 frames travel
+  # about 7 m); every other clip keeps the 4.5 m ring.
+  ring_radius: null

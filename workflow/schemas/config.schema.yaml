@@ -134,9 +134,12 @@ properties:
         - 1.5
         - 2.5
       ring_radius:
-        type: number
+        type:
+        - number
+        - 'null'
         exclusiveMinimum: 0.0
-        description: Radius of the camera rings around the capture volume centre, metres.
+        description: 'Radius of the camera rings around the capture volume centre, metres; null: 4.5 m,
+          or wider when the motion''s capture volume needs it.'
         default: 4.5
       fov_deg:
         type:
