@@ -32,7 +32,7 @@ SECTIONS = {
     "similarity": "reebkin.reeb.similarity:SimilarityParams",
     "select": "reebkin.kin.select:SelectParams",
     "deform": "reebkin.kin.deform:DeformParams",
-    "cluster": "reebkin.kin.cluster:ClusterParams",
+    "cluster": "reebkin.kin.cluster_params:ClusterParams",
     "integrate": "reebkin.kin.integrate_params:IntegrateParams",
     "cylinder": "reebkin.evaluate.cylinder:CylinderParams",
     "peer": "reebkin.evaluate.skeleton_peer:PeerParams",

@@ -16,7 +16,7 @@ from reebkin.kin.integrate import (IntegrateParams, carry_points, choose_branche
                                    fk_deviation, integrate_structures)
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_cluster import walker  # noqa: E402
+from _walker import walker  # noqa: E402
 
 # Joints carried off their own interval follow other nodes: a few mm of slack.
 CARRY_TOL = 5e-3

@@ -3,13 +3,20 @@
 The stages: ``select``: initial models and fitting intervals (Sec 2.3);
 ``deform``: fitting an initial model over its interval (Sec 2.4);
 ``simcache``: cached pairwise SIM; ``cluster``: piecewise kinematic structure
-(Sec 2.5); ``integrate``: one structure over all frames, joints table and BVH
-(Sec 2.5); ``figure``: Fig 2.
+(Sec 2.5; ``cluster_params``: its options); ``integrate``: one structure over
+all frames, joints table and BVH (Sec 2.5; ``integrate_params``: its options,
+``export``: the files); ``figure``: Fig 2.
 
 Shared vocabulary and helpers: ``bodyparts``: branch and joint names, the
 human-like topology; ``rigid``: least rotations, Kabsch fits, velocities,
 frame changes; ``laterality``: left and right, the facing; ``articulation``:
 a joint tree's articulated parameterisation; ``solver``: damped Newton.
+
+The piecewise structure's parts: ``piecewise``: the structure and its kin.json;
+``rigidsegments``: rigid segments by the velocity correlation of Eq 10-11;
+``branchlabels``: head, arms and legs from the structure's geometry;
+``chaincuts``: a rigid trunk and a budget of pieces per end chain;
+``segmentjoints``: where two segments meet.
 
 Method 'chains' (``chains``: the steps) and its parts: ``framegraph``: a
 frame's own trunk and branches; ``endlabels``: end labels kept through the
@@ -30,9 +37,12 @@ import lazy_loader
 __getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
     "bodyparts": ["BRANCHES"],
     "rigid": ["minimal_rotation", "node_velocities"],
-    "cluster": ["ClusterParams", "PiecewiseStructure", "cluster_segments", "distance_variation",
-                "label_branches", "load_structure", "piecewise_structure", "save_structure",
-                "segment_chains", "velocity_correlation"],
+    "cluster": ["piecewise_structure"],
+    "cluster_params": ["ClusterParams"],
+    "piecewise": ["PiecewiseStructure", "load_structure", "save_structure"],
+    "rigidsegments": ["cluster_segments", "distance_variation", "velocity_correlation"],
+    "branchlabels": ["label_branches"],
+    "chaincuts": ["segment_chains"],
     "deform": ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "fit_interval",
                "level_of", "spring_pairs"],
     "select": ["Intervals", "Qualification", "SelectParams", "centrality", "choose_intervals",

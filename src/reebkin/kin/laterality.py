@@ -5,7 +5,7 @@ Three steps of the kinematic pipeline tell left from right, all through
 :func:`left_axis` (up x facing):
 
 - an interval's piecewise structure names its end chains
-  (:func:`reebkin.kin.cluster.label_branches`: :func:`order_left_right` along
+  (:func:`reebkin.kin.branchlabels.label_branches`: :func:`order_left_right` along
   the left axis of its travel);
 - method 'chains' takes the body's facing from its own left-right spread
   (:func:`facing_from_branches`) and puts back an arm pair labelled against
@@ -152,7 +152,7 @@ def chirality_votes(graphs, end_targets):
     Notes
     -----
     The arms and the legs are labelled left and right each pair on its own
-    (by the facing of :func:`reebkin.kin.cluster.label_branches`); where that
+    (by the facing of :func:`reebkin.kin.branchlabels.label_branches`); where that
     facing is poor (a dancer who turns or hardly travels) one pair can come
     out mirrored, and a body whose left arm is on its right leg's side has
     no consistent trunk frame. Near the trunk, shoulders and hips lie left

@@ -13,7 +13,7 @@ import time
 
 from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
-from ..kin.cluster import load_structure
+from ..kin.piecewise import load_structure
 from ..kin.integrate import (IntegrateParams, export_bvh, integrate_structures,
                              write_joints_table, write_structure_json)
 from ..params import from_mapping

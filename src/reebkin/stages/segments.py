@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..cli import json_arg
 from ..errors import ReebkinError
-from ..kin.cluster import load_structure
+from ..kin.piecewise import load_structure
 from ..kin.figure import SegmentsFigureParams, save_segments
 from ..params import from_mapping
 from .cluster import load_fit
