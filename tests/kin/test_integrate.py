@@ -11,9 +11,10 @@ import pytest
 from reebkin.atomic import save_npz
 from reebkin.cli import main
 from reebkin.errors import ReebkinError
+from reebkin.kin.carry import snap_to_graph
 from reebkin.kin.cluster import ClusterParams, piecewise_structure
-from reebkin.kin.integrate import (IntegrateParams, carry_points, choose_branches, export_bvh,
-                                   fk_deviation, integrate_structures)
+from reebkin.kin.integrate import (IntegrateParams, choose_branches, export_bvh, fk_deviation,
+                                   integrate_structures)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _walker import walker  # noqa: E402
@@ -88,17 +89,6 @@ def test_bvh_round_trip_within_a_millimetre(tmp_path):
     back = read_bvh(tmp_path / "s.bvh", unit_scale=0.01)
     cols = [back.skeleton.names.index(n) for n in k.names]
     assert np.abs(back.positions[:, cols] - k.positions).max() < BVH_TOL
-
-
-def test_carry_points_follows_a_rotating_edge():
-    t = np.arange(5)
-    ang = 0.3 * t
-    nodes = np.zeros((5, 2, 3))
-    nodes[:, 1] = np.stack([np.cos(ang), np.sin(ang), 0 * ang], 1)
-    fits = [(t[:3], nodes[:3], np.array([[0, 1]])), (t[2:], nodes[2:], np.array([[0, 1]]))]
-    point = 0.5 * nodes[:, 1] + 0.1 * np.stack([-np.sin(ang), np.cos(ang), 0 * ang], 1)
-    out = carry_points(point[:3, None], 0, fits)
-    np.testing.assert_allclose(out[1][:, 0], point[2:], atol=EXACT)
 
 
 def test_choose_branches_prefers_detail_then_steadier_links():
@@ -194,64 +184,6 @@ def test_cluster_stage_reports_bad_fit(tmp_path, capsys):
     assert "s.fit.npz" in capsys.readouterr().err
 
 
-def _star_human(n_frames=4):
-    """Trunk root + chest; hips, shoulders, neck as each chain's first joint."""
-    names = ["root", "trunk_1", "left_leg_1", "left_leg_end", "right_leg_1", "right_leg_end",
-             "left_arm_1", "left_arm_end", "right_arm_1", "right_arm_end", "head_1", "head_end"]
-    branches = ["trunk", "trunk", "left_leg", "left_leg", "right_leg", "right_leg", "left_arm",
-                "left_arm", "right_arm", "right_arm", "head", "head"]
-    parents = np.array([-1, 0, 0, 2, 0, 4, 1, 6, 1, 8, 1, 10])
-    rest = np.array([[0, 1.0, 0], [0, 1.3, 0], [0.1, 0.9, 0], [0.1, 0.0, 0], [-0.1, 0.9, 0],
-                     [-0.1, 0.0, 0], [0.2, 1.4, 0], [0.3, 0.8, 0], [-0.2, 1.4, 0], [-0.3, 0.8, 0],
-                     [0, 1.45, 0], [0, 1.65, 0]])
-    positions = rest[None] + np.arange(n_frames)[:, None, None] * [0.0, 0.0, 0.05]
-    return names, parents, branches, [0] * len(names), positions
-
-
-def test_human_trunk_has_pelvis_and_thorax_branch_points():
-    from reebkin.evaluate.criteria import topology
-    from reebkin.kin.integrate import human_trunk
-
-    names, parents, branches, source, positions = _star_human()
-    before = positions.copy()
-    out_names, out_parents, out_branches, _, out_pos = human_trunk(names, parents, branches,
-                                                                   source, positions)
-    np.testing.assert_array_equal(positions, before)
-    assert out_names[:3] == ("pelvis", "spine", "thorax")
-    assert np.all(out_parents[1:] < np.arange(1, len(out_parents)))
-    np.testing.assert_allclose(out_pos[:, 0], positions[:, [2, 4]].mean(axis=1))     # hips' mean
-    np.testing.assert_allclose(out_pos[:, 2], positions[:, [6, 8]].mean(axis=1))     # shoulders'
-    np.testing.assert_allclose(out_pos[:, 1], 0.5 * (out_pos[:, 0] + out_pos[:, 2]))
-    t = topology(out_parents)
-    assert (t.n_end, t.branch_degrees) == (5, (4, 3))
-    assert out_parents[out_names.index("left_leg_1")] == 0
-    assert out_parents[out_names.index("head_1")] == 2
-
-
-def test_human_trunk_without_arms_keeps_the_piecewise_trunk():
-    from reebkin.kin.integrate import human_trunk
-
-    names, parents, branches, source, positions = _star_human()
-    keep = [j for j, b in enumerate(branches) if "arm" not in b]
-    sub_parents = np.array([keep.index(parents[j]) if parents[j] >= 0 else -1 for j in keep])
-    notes = []
-    out = human_trunk([names[j] for j in keep], sub_parents, [branches[j] for j in keep],
-                      [0] * len(keep), positions[:, keep], notes)
-    assert out[0] == tuple(names[j] for j in keep) and notes
-
-
-def test_snap_to_graph_projects_onto_the_nearest_edge():
-    from reebkin.kin.integrate import snap_to_graph
-
-    nodes = np.array([[0.0, 0, 0], [1.0, 0, 0], [1.0, 1.0, 0]])
-    edges = np.array([[0, 1], [1, 2]])
-    pts = np.array([[0.3, 0.2, 0.0], [1.4, 0.6, 0.0], [-1.0, 0.0, 0.0]])
-    np.testing.assert_allclose(snap_to_graph(pts, nodes, edges),
-                               [[0.3, 0, 0], [1.0, 0.6, 0], [0.0, 0, 0]], atol=EXACT)
-    np.testing.assert_allclose(snap_to_graph(pts, nodes, np.zeros((0, 2), np.int64)),
-                               nodes[[0, 2, 0]])
-
-
 def test_integrate_snap_and_human_trunk_on_the_walker():
     frames, positions, edges, _ = walker(n_frames=30)
     fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
@@ -263,7 +195,6 @@ def test_integrate_snap_and_human_trunk_on_the_walker():
     assert k.names[:3] == ("pelvis", "spine", "thorax")
     # Every joint lies on its frame's graph.
     for f in range(len(frames)):
-        from reebkin.kin.integrate import snap_to_graph
         np.testing.assert_allclose(snap_to_graph(k.positions[f], positions[f], edges),
                                    k.positions[f], atol=1e-9)
     with pytest.raises(ValueError, match="trunk"):
@@ -286,20 +217,6 @@ def test_integrate_chains_method_on_the_walker():
     assert fk_deviation(k) < 1e-6
 
 
-def test_consistent_labels_undo_a_left_right_swap_between_intervals():
-    from reebkin.kin.integrate import consistent_labels
-
-    rng = np.random.default_rng(5)
-    ends = rng.normal(size=(1, 5, 3)) + 0.01 * np.arange(12)[:, None, None]   # slow drift
-    fa, fb = np.arange(0, 8), np.arange(5, 12)
-    swap = [0, 2, 1, 4, 3]
-    perms = consistent_labels([fa, fb], [ends[fa], ends[fb][:, swap]])
-    assert perms[0].tolist() == [0, 1, 2, 3, 4] and perms[1].tolist() == swap
-    # No shared frame: the closest pair of frames decides.
-    perms = consistent_labels([fa[:5], fb[1:]], [ends[:5], (ends[6:] + 0.01)[:, swap]])
-    assert perms[1].tolist() == swap
-
-
 @pytest.mark.parametrize("trunk,wrist", [("split", "area"),
                                          ("rigid", "fraction")])
 def test_integrate_chains_split_trunk_and_hand_link(trunk, wrist):
@@ -318,30 +235,6 @@ def test_integrate_chains_split_trunk_and_hand_link(trunk, wrist):
     with pytest.raises(ValueError, match="trunk"):
         integrate_structures(structures, fits, frames, graphs=graphs,
                              params=dataclasses.replace(BARE_CHAINS, chain_trunk="bent"))
-
-
-def test_trunk_leaves_are_pruned_and_indices_remapped():
-    from reebkin.kin.integrate import _prune_trunk_leaves
-
-    names = ["root", "trunk_1", "trunk_2", "arm_1", "arm_end"]
-    parents = np.array([-1, 0, 1, 0, 3])
-    branches = ["trunk", "trunk", "trunk", "left_arm", "left_arm"]
-    positions = np.arange(2 * 5 * 3, dtype=float).reshape(2, 5, 3)
-    notes = []
-    n, p, b, s, pos = _prune_trunk_leaves(names, parents, branches, [0] * 5, positions, notes)
-    assert n == ["root", "arm_1", "arm_end"]
-    assert p.tolist() == [-1, 0, 1]
-    np.testing.assert_array_equal(pos, positions[:, [0, 3, 4]])
-    assert "trunk_1" in notes[0] and "trunk_2" in notes[0]
-
-
-def test_trunk_with_children_is_kept():
-    from reebkin.kin.integrate import _prune_trunk_leaves
-
-    names, parents = ["root", "trunk_1", "arm_end"], np.array([-1, 0, 1])
-    out = _prune_trunk_leaves(names, parents, ["trunk", "trunk", "left_arm"], [0] * 3,
-                              np.zeros((1, 3, 3)), [])
-    assert out[0] == names and out[1].tolist() == [-1, 0, 1]
 
 
 def test_integrate_chains_surface_arms_need_meshes_and_refine():

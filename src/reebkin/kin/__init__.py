@@ -18,6 +18,11 @@ The piecewise structure's parts: ``piecewise``: the structure and its kin.json;
 ``chaincuts``: a rigid trunk and a budget of pieces per end chain;
 ``segmentjoints``: where two segments meet.
 
+The integration's parts: ``carry``: joints carried from their interval to
+every other, and onto a frame's graph; ``humantrunk``: the trunk of method
+'paper', pruned or pelvis-spine-thorax; ``intervallabels``: the intervals'
+end labels made to agree, and their travel's facing.
+
 Method 'chains' (``chains``: the steps) and its parts: ``framegraph``: a
 frame's own trunk and branches; ``endlabels``: end labels kept through the
 model's drift; ``polyline``: corners and fixed-length steps along a branch;
@@ -27,7 +32,7 @@ model's drift; ``polyline``: corners and fixed-length steps along a branch;
 frames; ``chainrefine``: every frame fitted together; ``refine``: one frame's
 joints fitted to its branches; ``sidearm``: an arm lying on the torso traced
 down the side of the surface; ``shapefit``: a frame's joints fitted into its
-own visual hull.
+own visual hull; ``silhouettefield``: distance from a frame's silhouettes.
 """
 
 import lazy_loader
@@ -47,10 +52,12 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
                "level_of", "spring_pairs"],
     "select": ["Intervals", "Qualification", "SelectParams", "centrality", "choose_intervals",
                "load_intervals", "qualify", "save_intervals", "strict_failure"],
-    "integrate": ["IntegrateParams", "KinematicStructure", "bvh_pose", "carry_points",
-                  "choose_branches", "consistent_labels", "export_bvh", "fk_deviation",
-                  "human_trunk", "integrate_structures", "snap_to_graph", "write_joints_table",
+    "integrate": ["IntegrateParams", "KinematicStructure", "bvh_pose", "choose_branches",
+                  "export_bvh", "fk_deviation", "integrate_structures", "write_joints_table",
                   "write_structure_json"],
+    "carry": ["carry_points", "snap_to_graph"],
+    "intervallabels": ["consistent_labels"],
+    "humantrunk": ["human_trunk"],
     "simcache": ["SimilarityCache"],
     "chains": ["ChainStructure", "chain_structure"],
     "framegraph": ["branch_paths", "frame_branches", "label_ends"],

@@ -3,9 +3,15 @@
 Each fitting interval gives a piecewise structure. For every branch (head,
 arms, legs) and the trunk the most detailed one is chosen, carried over all
 frames by attaching its joints to the deformed model nodes of the other
-intervals (matched by proximity where intervals meet), and the parts are
-joined into one structure by proximity. The result is written as
-kinematic_structure.json, joints.parquet and skeleton.bvh (:mod:`reebkin.kin.export`).
+intervals (matched by proximity where intervals meet; :mod:`reebkin.kin.carry`),
+and the parts are joined into one structure by proximity, its trunk pruned or
+made human (:mod:`reebkin.kin.humantrunk`). Method 'chains' instead builds
+the compact structure of :mod:`reebkin.kin.chains` from the intervals' end
+points, their labels made to agree first (:mod:`reebkin.kin.intervallabels`).
+The options are :class:`reebkin.kin.integrate_params.IntegrateParams`; the
+result is written as kinematic_structure.json, joints.parquet and skeleton.bvh
+(:mod:`reebkin.kin.export`). The names of those modules stay importable from
+here.
 """
 
 import dataclasses
@@ -14,16 +20,23 @@ import logging
 import numpy as np
 
 from ..errors import ReebkinError
+# Every name defined here before the split into the modules below stays importable from here.
 from .articulation import impose_lengths
-from .bodyparts import BRANCHES, FIVE, PELVIS_BRANCHES, THORAX_BRANCHES, end_joint, rigid_groups
+from .bodyparts import BRANCHES, FIVE, end_joint, rigid_groups
+from .carry import DOUBT_TIE, carry_points, snap_to_graph
+from .carry import assemble_frames as _assemble
 from .chains import chain_structure
 from .export import bvh_pose, export_bvh, fk_deviation, write_joints_table, write_structure_json
+from .humantrunk import human_trunk
+from .humantrunk import prune_trunk_leaves as _prune_trunk_leaves
 from .integrate_params import METHODS as _METHODS
 from .integrate_params import POSE_FITS as _POSE_FITS
 from .integrate_params import TRUNKS as _TRUNKS
 from .integrate_params import IntegrateParams, chain_options
-from .laterality import is_mirrored
-from .rigid import COLLINEAR, kabsch, minimal_rotation
+from .intervallabels import TRAVEL_AGREEMENT_DEG, consistent_labels
+from .intervallabels import end_tracks as _end_tracks
+from .intervallabels import travel_facing as _travel_facing
+from .rigid import minimal_rotation
 from .shapefit import fit_volumes
 from .tracks import smooth_tracks
 
@@ -34,13 +47,8 @@ __all__ = ["IntegrateParams", "KinematicStructure", "choose_branches", "carry_po
 
 log = logging.getLogger(__name__)
 
-# Below this length (m) a link or edge has no usable direction.
+# Below this length (m) a link has no usable direction.
 _TINY = 1e-9
-# Segments whose doubt about a carried point differs by less than this (m) are averaged.
-DOUBT_TIE = 1e-3
-# Intervals whose travel directions agree within this angle (deg) walk straight: their travel
-# gives the facing of method 'chains'; otherwise the body's own left-right spread does.
-TRAVEL_AGREEMENT_DEG = 30.0
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -123,176 +131,6 @@ def choose_branches(structures):
                 best = key
         chosen[branch] = best[2]
     return chosen
-
-
-def _anchor(points, nodes, edges):
-    """Nearest edge, position along it and residual of each point."""
-    qa, qb = nodes[edges[:, 0]], nodes[edges[:, 1]]
-    d = qb - qa
-    dd = np.maximum(np.sum(d * d, axis=1), _TINY ** 2)
-    lam = np.clip(np.einsum("pek,ek->pe", points[:, None] - qa[None], d) / dd, 0.0, 1.0)
-    foot = qa[None] + lam[..., None] * d[None]
-    dist = np.linalg.norm(points[:, None] - foot, axis=2)
-    best = np.argmin(dist, axis=1)
-    idx = np.arange(len(points))
-    return best, lam[idx, best], points - foot[idx, best]
-
-
-def _follow(track, edges, best, lam, residual, ref):
-    """Positions over an interval's frames of points anchored on its edges at frame `ref`."""
-    e = edges[best]
-    qa, qb = track[:, e[:, 0]], track[:, e[:, 1]]                 # (T, P, 3)
-    d = qb - qa
-    rot = minimal_rotation(np.broadcast_to(d[ref], d.shape), d)
-    short = np.linalg.norm(d, axis=2) < _TINY
-    rot[short | short[ref][None]] = np.eye(3)
-    return qa + lam[None, :, None] * d + np.einsum("tpab,pb->tpa", rot, residual)
-
-
-def _reference(frames_a, frames_b):
-    """Frame indices (in a, in b) where two intervals meet: mid-overlap or closest pair."""
-    common = np.intersect1d(frames_a, frames_b)
-    if len(common):
-        f = common[len(common) // 2]
-        return int(np.searchsorted(frames_a, f)), int(np.searchsorted(frames_b, f))
-    gap = np.abs(frames_a[:, None] - frames_b[None, :])
-    ia, ib = np.unravel_index(np.argmin(gap), gap.shape)
-    return int(ia), int(ib)
-
-
-def _rigid_follow(track, nodes, point, ref):
-    """`point` (given at frame `ref`) moving rigidly with `nodes` over an interval.
-
-    Returns the (T, 3) track and its doubt (m): 0 for a solid set of nodes,
-    the point's distance from their line when they lie on one (the line's
-    twist, hence where a point off it goes, is unobservable).
-    """
-    sub = track[:, nodes]
-    centre = sub[ref].mean(axis=0)
-    _, spread, axes = np.linalg.svd(sub[ref] - centre)
-    doubt = 0.0
-    if len(nodes) < 3 or spread[1] <= COLLINEAR * spread[0]:
-        off = point - centre
-        doubt = float(np.linalg.norm(off - (off @ axes[0]) * axes[0])) if len(nodes) > 1 else \
-            float(np.linalg.norm(off))
-    rot, shift = kabsch(sub[ref], sub)
-    return rot @ point + shift, doubt
-
-
-def carry_points(points, source, fits, *, node_labels=None, point_labels=None, node_masks=None):
-    """Carry points known over one interval's frames to every interval.
-
-    Parameters
-    ----------
-    points : (T_s, P, 3) float64
-        The points over the frames of interval `source`.
-    source : int
-    fits : sequence of (frames (T_k,) int64, positions (T_k, n_k, 3) float64, edges (e_k, 2) int64)
-        The deformed model of each interval, in time order.
-    node_labels : (n_source,) int64, optional
-        Rigid segment of each node of the source interval. With `point_labels`,
-        points follow the rigid motion of their segments; without, the edges.
-    point_labels : (P, 2) int64, optional
-        The segments each point moves with (a joint: its two; an end site:
-        its own twice).
-    node_masks : sequence of (n_k,) bool, optional
-        Nodes each interval may anchor on by edge (edges touching one); all
-        when None or when no edge qualifies.
-
-    Returns
-    -------
-    list of (T_k, P, 3) float64
-        The points over each interval's frames.
-
-    Notes
-    -----
-    Sec 2.5, "proximity of partial kinematic structures at overlapping
-    fitting intervals". Where two intervals meet (the middle of their
-    overlap, else the closest pair of frames) each node of the next interval
-    takes the segment label of the nearest node of the current one; a point
-    then moves with the least-squares rigid motion (Kabsch) of the nodes of
-    its segments, averaged over its two segments (the point is fixed in
-    both: a joint), leaving out a segment whose nodes lie on a line the point
-    is farther from (a line's twist is unobservable). A segment with no node
-    there, or no labels at all, falls back to the nearest model edge:
-    position along it and residual, turned with the edge. Intervals are visited outwards from `source`, each from its
-    already carried neighbour.
-
-    Examples
-    --------
-    >>> f = np.arange(3)
-    >>> nodes = np.zeros((3, 2, 3)); nodes[:, 1, 0] = 1.0; nodes[:, :, 1] = f[:, None]
-    >>> fits = [(f, nodes, np.array([[0, 1]])), (f + 2, nodes + [0, 2, 0], np.array([[0, 1]]))]
-    >>> pts = nodes[:, :1] + [0.5, 0, 0]
-    >>> np.round(carry_points(pts, 0, fits)[1][:, 0], 6) + 0.0
-    array([[0.5, 2. , 0. ],
-           [0.5, 3. , 0. ],
-           [0.5, 4. , 0. ]])
-    """
-    out = [None] * len(fits)
-    out[source] = np.asarray(points, dtype=np.float64)
-    labels = [None] * len(fits)
-    use_labels = node_labels is not None and point_labels is not None
-    if use_labels:
-        labels[source] = np.asarray(node_labels, dtype=np.int64)
-        point_labels = np.asarray(point_labels, dtype=np.int64).reshape(-1, 2)
-    order = [(k, k - 1) for k in range(source + 1, len(fits))]
-    order += [(k, k + 1) for k in range(source - 1, -1, -1)]
-    for k, prev in order:
-        frames_k, track_k, edges_k = fits[k]
-        track_k = np.asarray(track_k, dtype=np.float64)
-        edges_k = np.asarray(edges_k, dtype=np.int64).reshape(-1, 2)
-        ip, ik = _reference(np.asarray(fits[prev][0]), np.asarray(frames_k))
-        here = out[prev][ip]
-        result = np.full((track_k.shape[0], here.shape[0], 3), np.nan)
-        if use_labels:
-            near = np.argmin(np.linalg.norm(track_k[ik][:, None] - np.asarray(fits[prev][1])[ip][None],
-                                            axis=2), axis=1)
-            labels[k] = labels[prev][near]
-            for p, segs in enumerate(point_labels):
-                follows = [_rigid_follow(track_k, np.flatnonzero(labels[k] == g), here[p], ik)
-                           for g in sorted(set(segs.tolist())) if np.any(labels[k] == g)]
-                if follows:
-                    least = min(doubt for _, doubt in follows)
-                    result[:, p] = np.mean([tr for tr, doubt in follows
-                                            if doubt <= least + DOUBT_TIE], axis=0)
-        todo = np.flatnonzero(np.isnan(result[0, :, 0]))
-        if len(todo):
-            anchor_edges = edges_k
-            if node_masks is not None:
-                mask = np.asarray(node_masks[k], dtype=bool)
-                keep = mask[edges_k[:, 0]] | mask[edges_k[:, 1]]
-                if np.any(keep):
-                    anchor_edges = edges_k[keep]
-            best, lam, residual = _anchor(here[todo], track_k[ik], anchor_edges)
-            result[:, todo] = _follow(track_k, anchor_edges, best, lam, residual, ik)
-        out[k] = result
-    return out
-
-
-def _assemble(per_interval, fits, source, frames, notes, what):
-    """Per-frame positions over `frames` from the interval nearest `source` holding each frame."""
-    n_pts = per_interval[source].shape[1]
-    out = np.full((len(frames), n_pts, 3), np.nan)
-    done = np.zeros(len(frames), dtype=bool)
-    for k in sorted(range(len(fits)), key=lambda k: (abs(k - source), k)):
-        fk = np.asarray(fits[k][0])
-        where = np.searchsorted(frames, fk)
-        inside = (where < len(frames)) & (frames[np.minimum(where, len(frames) - 1)] == fk)
-        take = inside & ~done[np.minimum(where, len(frames) - 1)]
-        out[where[take]] = per_interval[k][take]
-        done[where[take]] = True
-    if not np.all(done):
-        missing = frames[~done]
-        if not np.any(done):
-            raise ReebkinError(f"no fitting interval covers frames {frames[0]}-{frames[-1]}; "
-                               "pass the fits of the select stage's intervals")
-        notes.append(f"{what}: {len(missing)} frame(s) outside every interval "
-                     f"({missing[:5].tolist()}...) interpolated in time")
-        for p in range(n_pts):
-            for c in range(3):
-                out[~done, p, c] = np.interp(missing, frames[done], out[done, p, c])
-    return out
 
 
 def integrate_structures(structures, fits, frames, *, params=None, graphs=None, surfaces=None,
@@ -428,120 +266,6 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
                               positions=positions, chosen=dict(chosen), notes=tuple(notes))
 
 
-def _prune_trunk_leaves(names, parents, branches, source, positions, notes):
-    """Drop trunk joints (other than the root) that no branch hangs from.
-
-    The five branches are the body's only end-points (Sec 2.3); a trunk piece beyond the
-    joints where the limbs attach would be a sixth, spurious one.
-    """
-    keep = np.ones(len(names), dtype=bool)
-    while True:
-        has_child = np.zeros(len(names), dtype=bool)
-        has_child[parents[keep & (parents >= 0)]] = True
-        drop = keep & ~has_child & (np.array(branches) == "trunk") & (parents >= 0)
-        if not drop.any():
-            break
-        keep &= ~drop
-    if keep.all():
-        return names, parents, branches, source, positions
-    dropped = [n for n, k in zip(names, keep) if not k]
-    notes.append(f"trunk: dropped leaf trunk joint(s) {dropped} (no branch hangs from them)")
-    index = np.cumsum(keep) - 1
-    new_parents = np.where(parents[keep] >= 0, index[np.maximum(parents[keep], 0)], -1)
-    return ([n for n, k in zip(names, keep) if k], new_parents.astype(np.int64),
-            [b for b, k in zip(branches, keep) if k], [x for x, k in zip(source, keep) if k],
-            positions[:, keep])
-
-
-def _end_tracks(structures):
-    """Per interval the (T_k, 5, 3) end-points in the order of :data:`FIVE` (NaN if absent)."""
-    out = []
-    for s in structures:
-        t = np.full((len(s.frames), 5, 3), np.nan)
-        for i, b in enumerate(FIVE):
-            if end_joint(b) in s.joint_names:
-                t[:, i] = s.joint_positions[:, s.joint_names.index(end_joint(b))]
-        out.append(t)
-    return out
-
-
-def consistent_labels(frames_list, tracks):
-    """Relabel each interval's five end-points so that labels agree where intervals meet.
-
-    Parameters
-    ----------
-    frames_list : sequence of (T_k,) int64
-        Frames of each interval, in time order.
-    tracks : sequence of (T_k, 5, 3) float64
-        End-points of each interval (NaN: absent).
-
-    Returns
-    -------
-    list of (5,) int64
-        Per interval the permutation ``perm`` such that ``tracks[k][:, perm]``
-        follows the labels of the first interval.
-
-    Notes
-    -----
-    Each interval labels its branches on its own (left from right by its
-    travel); a dancer who turns, or stands still, may get them swapped or
-    mixed between intervals. Sec 2.5 joins intervals by proximity where they
-    overlap: each interval takes the permutation of least summed distance to
-    the previous one over the shared frames (the closest pair when none).
-
-    Examples
-    --------
-    >>> t0 = np.arange(15.0).reshape(1, 5, 3); t1 = t0[:, [1, 0, 2, 3, 4]]
-    >>> [p.tolist() for p in consistent_labels([np.array([0]), np.array([0])], [t0, t1])]
-    [[0, 1, 2, 3, 4], [1, 0, 2, 3, 4]]
-    """
-    from scipy.optimize import linear_sum_assignment
-
-    perms = [np.arange(5)]
-    for k in range(1, len(tracks)):
-        prev = tracks[k - 1][:, perms[-1]]
-        common = np.intersect1d(frames_list[k - 1], frames_list[k])
-        if len(common):
-            ia = np.searchsorted(frames_list[k - 1], common)
-            ib = np.searchsorted(frames_list[k], common)
-        else:
-            ia, ib = _reference(np.asarray(frames_list[k - 1]), np.asarray(frames_list[k]))
-            ia, ib = np.array([ia]), np.array([ib])
-        cost = np.nanmean(np.linalg.norm(prev[ia][:, :, None] - tracks[k][ib][:, None], axis=3),
-                          axis=0)
-        if not np.all(np.isfinite(cost)):
-            perms.append(np.arange(5))
-            continue
-        rows, cols = linear_sum_assignment(cost)
-        perm = np.empty(5, dtype=np.int64)
-        perm[rows] = cols
-        perms.append(perm)
-    return perms
-
-
-def _travel_facing(structures, perms, frames):
-    """Per-frame facing from the intervals' travel when they agree (a straight walk), else None.
-
-    An interval whose labels were swapped left for right (`perms`) faces the
-    other way in the first interval's convention. A turning or standing
-    subject (intervals disagree, or one has no travel) gets None: the facing
-    then comes from the body's own left-right spread.
-    """
-    # A left-right swap of an interval swaps both pairs (its facing was reversed); anything
-    # else (an arm taken for a leg) leaves its travel meaningless here.
-    mirrored = [is_mirrored(p) for p in perms]
-    if any(m is None for m in mirrored):
-        return None
-    facing = np.array([(-1.0 if m else 1.0) * np.asarray(s.facing, dtype=np.float64)
-                       for s, m in zip(structures, mirrored)])
-    if any(any("facing" in n and "assumed" in n for n in s.notes) for s in structures):
-        return None
-    if np.min(facing @ facing.T) < np.cos(np.radians(TRAVEL_AGREEMENT_DEG)):
-        return None
-    centre = np.array([0.5 * (s.frames[0] + s.frames[-1]) for s in structures])
-    return facing[np.argmin(np.abs(np.asarray(frames)[:, None] - centre[None]), axis=1)]
-
-
 def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
     """Method 'chains': the compact constant-length structure of :mod:`reebkin.kin.chains`."""
     if params.chain_pose_fit not in _POSE_FITS:
@@ -629,116 +353,6 @@ def _volume_fit(cs, volumes, smooth_window):
         fitted = impose_lengths(smooth_tracks(fitted, window=smooth_window), cs.parents,
                                 cs.lengths)
     return fitted
-
-
-def snap_to_graph(points, nodes, edges):
-    """Nearest point of a graph's straight edges to each point.
-
-    Parameters
-    ----------
-    points : (P, 3) float64
-    nodes : (m, 3) float64
-    edges : (e, 2) int64
-        With no edge the nearest node is taken.
-
-    Returns
-    -------
-    (P, 3) float64
-
-    Notes
-    -----
-    The Reeb graph of a frame runs inside its body (centroids of level-set
-    pieces); the paper's conclusion asks for links kept inside the volume.
-
-    Examples
-    --------
-    >>> snap_to_graph(np.array([[0.5, 1.0, 0.0]]), np.array([[0.0, 0, 0], [1.0, 0, 0]]),
-    ...               np.array([[0, 1]])).tolist()
-    [[0.5, 0.0, 0.0]]
-    """
-    points = np.asarray(points, dtype=np.float64)
-    nodes = np.asarray(nodes, dtype=np.float64)
-    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-    if len(edges) == 0:
-        return nodes[np.argmin(np.linalg.norm(points[:, None] - nodes[None], axis=2), axis=1)]
-    best, lam, _ = _anchor(points, nodes, edges)
-    qa, qb = nodes[edges[best, 0]], nodes[edges[best, 1]]
-    return qa + lam[:, None] * (qb - qa)
-
-
-def human_trunk(names, parents, branches, source, positions, notes=None):
-    """Replace the trunk joints by pelvis, spine and thorax branch points.
-
-    Parameters
-    ----------
-    names, branches : sequence of str, length J
-    parents : (J,) int64
-        ``parents[j] < j``; trunk joints (branch ``"trunk"``) first.
-    source : sequence of int, length J
-    positions : (F, J, 3) float64
-    notes : list, optional
-        Receives a line when the trunk is kept for want of legs or arms.
-
-    Returns
-    -------
-    names, parents, branches, source, positions
-        Same types; the trunk is ``pelvis`` (root), ``spine``, ``thorax``.
-
-    Notes
-    -----
-    The hips and the shoulders are the first joints of the leg and arm
-    chains; the pelvis is their legs' mean, the thorax the arms' mean, the
-    spine halfway. Legs hang from the pelvis, arms and head from the thorax,
-    other branches from the nearest of the three. This gives the branch
-    points of Sec 2.3 condition (ii): a three-way one (pelvis) and a
-    four-way one (thorax).
-
-    Examples
-    --------
-    >>> p = np.array([[[0, 1, 0], [-1, 0, 0], [1, 0, 0], [-1, 2, 0], [1, 2, 0], [0, 3, 0.]]])
-    >>> out = human_trunk(["root", "lh", "rh", "ls", "rs", "neck"], np.array([-1, 0, 0, 0, 0, 0]),
-    ...                   ["trunk", "left_leg", "right_leg", "left_arm", "right_arm", "head"],
-    ...                   [0] * 6, p)
-    >>> out[0], out[1].tolist()
-    (('pelvis', 'spine', 'thorax', 'lh', 'rh', 'ls', 'rs', 'neck'), [-1, 0, 1, 0, 0, 2, 2, 2])
-    >>> out[4][0, :3].tolist()
-    [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 2.0, 0.0]]
-    """
-    parents = np.asarray(parents, dtype=np.int64)
-    trunk = {j for j, b in enumerate(branches) if b == "trunk"}
-    first = {}
-    for j, b in enumerate(branches):
-        if b != "trunk" and (parents[j] < 0 or branches[parents[j]] != b):
-            first.setdefault(b, j)
-    if not all(b in first for b in PELVIS_BRANCHES + THORAX_BRANCHES):
-        if notes is not None:
-            notes.append(f"trunk 'human' needs both legs and both arms, found {sorted(first)}: "
-                         "piecewise trunk kept")
-        return tuple(names), parents, tuple(branches), np.asarray(source), positions
-    pelvis = positions[:, [first[b] for b in PELVIS_BRANCHES]].mean(axis=1)
-    thorax = positions[:, [first[b] for b in THORAX_BRANCHES]].mean(axis=1)
-    core = [pelvis, 0.5 * (pelvis + thorax), thorax]
-    keep = [j for j in range(len(names)) if j not in trunk]
-    index = {j: 3 + i for i, j in enumerate(keep)}
-    new_parents = [-1, 0, 1]
-    for j in keep:
-        b = branches[j]
-        if j != first.get(b):
-            new_parents.append(index[int(parents[j])])
-        elif b in PELVIS_BRANCHES:
-            new_parents.append(0)
-        elif b in THORAX_BRANCHES or b == "head":
-            new_parents.append(2)
-        else:
-            gap = [np.linalg.norm(c - positions[:, j], axis=1).mean() for c in core]
-            new_parents.append(int(np.argmin(gap)))
-    src = np.asarray(source)
-    trunk_src = int(src[sorted(trunk)[0]]) if trunk else int(src[first[PELVIS_BRANCHES[0]]])
-    return (("pelvis", "spine", "thorax") + tuple(names[j] for j in keep),
-            np.array(new_parents, dtype=np.int64),
-            ("trunk",) * 3 + tuple(branches[j] for j in keep),
-            np.r_[[trunk_src] * 3, src[keep]].astype(np.int64),
-            np.concatenate([np.stack(core, axis=1), positions[:, keep]], axis=1))
 
 
 def _point_segments(structure, joints):

@@ -13,9 +13,9 @@ import time
 
 from ..cli import json_arg, parse_frames
 from ..errors import ReebkinError
-from ..kin.piecewise import load_structure
 from ..kin.integrate import (IntegrateParams, export_bvh, integrate_structures,
                              write_joints_table, write_structure_json)
+from ..kin.piecewise import load_structure
 from ..params import from_mapping
 from .cluster import load_fit
 from .samples import FrameSamples

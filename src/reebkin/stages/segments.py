@@ -6,8 +6,8 @@ from pathlib import Path
 
 from ..cli import json_arg
 from ..errors import ReebkinError
-from ..kin.piecewise import load_structure
 from ..kin.figure import SegmentsFigureParams, save_segments
+from ..kin.piecewise import load_structure
 from ..params import from_mapping
 from .cluster import load_fit
 
