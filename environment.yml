@@ -16,6 +16,7 @@ dependencies:
   - jsonschema>=4
   - networkx>=3.2
   - lazy_loader>=0.4
+  - threadpoolctl>=3.1
   - matplotlib>=3.8
   - imageio>=2.34
   - pytest>=8

@@ -43,7 +43,8 @@ OUT = Path(__file__).parent / "out"
 _PAPER = {"method": "paper"}
 _BARE_CHAINS = {"method": "chains", "chain_smooth": 0, "chain_wrist": "none", "chain_refine": False,
                 "chain_symmetric": False, "chain_arm_split": False, "chain_missing_arm": "model",
-                "chain_spine_joints": 1, "chain_head": "none", "chain_end_weight": 2.0}
+                "chain_spine_joints": 1, "chain_head": "none", "chain_end_weight": 2.0,
+                "chain_pose_fit": "none"}
 
 #: name -> (deform, cluster, integrate) overrides; "paper" is the paper's method as published,
 #: "default_run" every default (the shipped run).
@@ -109,7 +110,7 @@ VARIANTS = {
     # branch point.
     "default_run": ({}, {}, {}),
     # The default run's joints then fitted into each frame's visual hull (reebkin.kin.shapefit).
-    "volume_fit": ({}, {}, {"chain_pose_fit": "volume"}),
+    "no_volume_fit": ({}, {}, {"chain_pose_fit": "none"}),
 }
 
 

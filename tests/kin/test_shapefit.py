@@ -217,7 +217,7 @@ def test_a_pose_consistent_with_the_data_is_left_where_it_is():
     start = np.array([[0.12, 0.16, 0.15], [0.37, 0.14, 0.16], [0.62, 0.15, 0.14]])
     start[2] = start[1] + 0.25 * (start[2] - start[1]) / np.linalg.norm(start[2] - start[1])
     out = fit_frame(start, PARENTS, LENGTHS, VolumeField(occ, origin, VOXEL),
-                    np.array([0.0, 0.02, 0.02]), silhouettes=views, previous=start)
+                    np.array([0.0, 0.02, 0.02]), silhouettes=views)
     np.testing.assert_allclose(out, start, atol=2e-3)
 
 
@@ -250,3 +250,16 @@ def test_soft_l1_residual_squares_to_the_loss_and_its_jacobian_matches(r):
     numeric = (_soft_l1(np.array([r + h]), f)[0] - _soft_l1(np.array([r - h]), f)[0]) / (2 * h)
     gain = _soft_l1_jacobian(np.array([r]), np.ones((1, 1)), f)[0, 0]
     assert gain == pytest.approx(numeric, rel=1e-4, abs=1e-6)
+
+
+def test_fit_volumes_in_parallel_equals_one_process():
+    # The frames are independent: forked workers give the single process's answer exactly.
+    occ, origin = _capsule(A, B, 0.05)
+    start = np.array([[[0.12, 0.15, 0.15], [0.37, 0.15, 0.15], [0.55, 0.15, 0.27]]] * 3)
+    start[1, 2, 1] += 0.02
+    args = (start, PARENTS, LENGTHS, [(occ, origin, VOXEL)] * 3)
+    one, r1 = fit_volumes(*args, radii=np.array([0.0, 0.02, 0.02]))
+    two, r2 = fit_volumes(*args, radii=np.array([0.0, 0.02, 0.02]), workers=2)
+    np.testing.assert_array_equal(one, two)
+    # The end joint, which started 0.07 m above the capsule, is pulled to within a voxel of it.
+    assert np.all(VolumeField(occ, origin, VOXEL)(two[:, 2])[0] < VOXEL)

@@ -483,6 +483,9 @@ RUNTIME_MIN = 5
 SYNTH_FRAMES_GUESS = 300
 # Every stage is a single-threaded process: a job needs one core.
 JOB_THREADS = 1
+# The integrate job fits its frames in this many processes (reebkin.kin.shapefit, frames
+# independent); Snakemake gives it fewer when --cores is smaller.
+FIT_THREADS = 2
 
 
 def _dataset_frame_count(dataset):

@@ -91,7 +91,7 @@ rule integrate:
         bvh="results/{dataset}/skeleton.bvh",
     log:
         "logs/integrate/{dataset}.log",
-    threads: JOB_THREADS
+    threads: FIT_THREADS
     resources:
         mem_mb=get_mem_mb("integrate", "dataset"),
         runtime=get_runtime("integrate", "dataset"),
@@ -109,7 +109,7 @@ rule integrate:
         studio=get_studio_args,
         cfg=get_cli_params("integrate"),
     shell:
-        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --meshes {params.meshes:q} --hulls {params.hulls:q} {params.silhouettes} --frames {params.frames} --fps {params.fps} {params.studio} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
+        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --meshes {params.meshes:q} --hulls {params.hulls:q} {params.silhouettes} --frames {params.frames} --workers {threads} --fps {params.fps} {params.studio} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
 
 
 rule segments:

@@ -815,13 +815,13 @@ properties:
         enum:
         - none
         - volume
-        description: 'Method ''chains'': ''none'' keeps each frame''s joints as read off its Reeb graph;
-          ''volume'' then fits them, frame by frame, to the frame''s own shape (bones inside its visual
-          hull by a share of their learnt thickness and inside every camera''s silhouette, held to the
-          Reeb-graph joints and the previous frame where the data agree; reebkin.kin.shapefit), so that
-          a limb the graph lost is still placed in the body; needs the hulls (reebkin integrate --hulls)
-          and reads the silhouettes the hull was carved from (--silhouettes).'
-        default: none
+        description: 'Method ''chains'': ''volume'' fits each frame''s joints, read off its Reeb graph,
+          to the frame''s own shape (bones inside its visual hull by a share of their learnt thickness
+          and inside every camera''s silhouette, held to the Reeb-graph joints where the data agree; frames
+          fitted independently; reebkin.kin.shapefit), so that a limb the graph lost is still placed in
+          the body; it needs the hulls (reebkin integrate --hulls) and reads the silhouettes the hull
+          was carved from (--silhouettes). ''none'' keeps the Reeb-graph joints.'
+        default: volume
       bvh_order:
         type: string
         enum:

@@ -134,7 +134,7 @@ def choose_branches(structures):
 
 
 def integrate_structures(structures, fits, frames, *, params=None, graphs=None, surfaces=None,
-                         volumes=None):
+                         volumes=None, workers=1):
     """One kinematic structure over all frames from the piecewise ones.
 
     Parameters
@@ -155,6 +155,8 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
     volumes : sequence of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size), optional
         Each frame's visual hull, for method 'chains' with
         ``chain_pose_fit='volume'`` (a lazy sequence is fine).
+    workers : int
+        Processes for the per-frame volume fit (the result does not depend on it).
 
     Returns
     -------
@@ -193,7 +195,7 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
                                "on this fit")
     frames = np.asarray(frames, dtype=np.int64).ravel()
     if params.method == "chains":
-        return _chains(structures, fits, frames, params, graphs, surfaces, volumes)
+        return _chains(structures, fits, frames, params, graphs, surfaces, volumes, workers)
     notes = []
     chosen = choose_branches(structures)
     if "trunk" not in chosen:
@@ -266,17 +268,17 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
                               positions=positions, chosen=dict(chosen), notes=tuple(notes))
 
 
-def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
+def _chains(structures, fits, frames, params, graphs, surfaces, volumes, workers):
     """Method 'chains': the compact constant-length structure of :mod:`reebkin.kin.chains`."""
     if params.chain_pose_fit not in _POSE_FITS:
         raise ValueError(f"chain_pose_fit must be one of {_POSE_FITS}, not "
                          f"{params.chain_pose_fit!r}")
-    if params.chain_pose_fit == "volume" and (volumes is None or len(volumes) != len(frames)):
-        raise ReebkinError("integrate.chain_pose_fit 'volume' needs each frame's visual hull: "
-                           "pass --hulls with the hull stage's pattern")
     if graphs is None or len(graphs) != len(frames):
         raise ReebkinError("integrate.method 'chains' needs each frame's Reeb graph: pass --graphs "
                            "with the reeb stage's pattern")
+    if params.chain_pose_fit == "volume" and (volumes is None or len(volumes) != len(frames)):
+        raise ReebkinError("integrate.chain_pose_fit 'volume' needs each frame's visual hull: "
+                           "pass --hulls with the hull stage's pattern, or set it to 'none'")
     if params.chain_missing_arm == "surface":
         if surfaces is None or len(surfaces) != len(frames):
             raise ReebkinError("integrate.chain_missing_arm 'surface' needs each frame's surface "
@@ -315,7 +317,7 @@ def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
     positions = cs.positions
     notes = cs.notes
     if params.chain_pose_fit == "volume":
-        positions = _volume_fit(cs, volumes, params.chain_smooth)
+        positions = _volume_fit(cs, volumes, params.chain_smooth, workers)
         notes = notes + ("joints fitted into each frame's visual hull (chain_pose_fit 'volume')",)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
@@ -326,7 +328,7 @@ def _chains(structures, fits, frames, params, graphs, surfaces, volumes):
                               chosen={}, notes=notes)
 
 
-def _volume_fit(cs, volumes, smooth_window):
+def _volume_fit(cs, volumes, smooth_window, workers):
     """The chains joints fitted into each frame's hull (:func:`reebkin.kin.shapefit.fit_volumes`).
 
     The end joint of each of the five branches is drawn to the end node of
@@ -348,7 +350,7 @@ def _volume_fit(cs, volumes, smooth_window):
     spine = trunk[1:-1] or trunk[:1]
     groups = [[index[n] for n in g if n in index] for g in rigid_groups(spine)]
     fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, end_targets=targets,
-                            observed=observed, rigid_groups=groups)
+                            observed=observed, rigid_groups=groups, workers=workers)
     if smooth_window:
         fitted = impose_lengths(smooth_tracks(fitted, window=smooth_window), cs.parents,
                                 cs.lengths)

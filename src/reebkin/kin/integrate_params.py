@@ -104,15 +104,16 @@ class IntegrateParams:
                                     "reebkin.kin.refine.RefineWeights.ends): 1 weighs it as one "
                                     "branch point, more pulls the limb's end joint to it.",
                                     minimum=0.0)
-    chain_pose_fit: str = param("none", "Method 'chains': 'none' keeps each frame's joints as "
-                                "read off its Reeb graph; 'volume' then fits them, frame by "
-                                "frame, to the frame's own shape (bones inside its visual hull by "
-                                "a share of their learnt thickness and inside every camera's "
-                                "silhouette, held to the Reeb-graph joints and the previous "
-                                "frame where the data agree; reebkin.kin.shapefit), so that a "
-                                "limb the graph lost is still placed in the body; needs the "
-                                "hulls (reebkin integrate --hulls) and reads the silhouettes "
-                                "the hull was carved from (--silhouettes).", choices=POSE_FITS)
+    chain_pose_fit: str = param("volume", "Method 'chains': 'volume' fits each frame's joints, "
+                                "read off its Reeb graph, to the frame's own shape (bones inside "
+                                "its visual hull by a share of their learnt thickness and inside "
+                                "every camera's silhouette, held to the Reeb-graph joints where "
+                                "the data agree; frames fitted independently; "
+                                "reebkin.kin.shapefit), so that a limb the graph lost is still "
+                                "placed in the body; it needs the hulls (reebkin integrate "
+                                "--hulls) and reads the silhouettes the hull was carved from "
+                                "(--silhouettes). 'none' keeps the Reeb-graph joints.",
+                                choices=POSE_FITS)
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=BVH_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)

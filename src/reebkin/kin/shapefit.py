@@ -15,8 +15,11 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
   (the data-to-model term of voxel body trackers);
 * a branch's end joint reaches the branch's end node where the frame's own
   Reeb graph shows the branch;
-* the joints stay near the previous frame's fit and, weakly, near the chains
-  solution.
+* the joints stay, weakly, near the chains solution, which carries the
+  continuity in time (smoothed over the frames). No term ties a frame to the
+  previous frame's fit: such a term made the joints lag behind fast limbs
+  (walk Edist 21.4 mm without it, 27.5 mm with it), and without it the
+  frames are fitted independently, in parallel.
 
 The thickness of each link is learnt from the data: the median depth of its
 bone inside the hulls over the frames whose own graph shows its branch.
@@ -69,7 +72,7 @@ class ShapeFitWeights:
     """Square roots of the weights of the terms of :func:`fit_frame` (per metre).
 
     The data terms (inside, silhouettes) are zero where the bones already
-    agree with the frame's data; the anchor terms (prior, time) hold the
+    agree with the frame's data; the anchor term (prior) holds the
     joints where they are. So a joint is moved only as far as the data
     demand ("do no harm"): a joint of a bone outside the body by ``d`` moves
     about ``d`` times ``inside**2 / (inside**2 + prior**2)``.
@@ -85,8 +88,6 @@ class ShapeFitWeights:
         Hull voxels farther from every bone than its thickness (per term mean).
     ends : float
         Per end joint: a branch's end joint against the end node of the frame's own graph.
-    time : float
-        Per joint: against the previous frame's fit.
     prior : float
         Per joint: against the chains solution of the frame.
     """
@@ -95,7 +96,6 @@ class ShapeFitWeights:
     silhouette: float = 1.0
     coverage: float = 0.0
     ends: float = 0.3
-    time: float = 0.1
     prior: float = 0.1
 
 
@@ -337,8 +337,8 @@ class _Articulation:
         return motion
 
 
-def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previous=None,
-              rigid_pairs=(), weights=None, coverage=None, silhouettes=None):
+def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid_pairs=(),
+              weights=None, coverage=None, silhouettes=None):
     """One frame's joints moved into its volume and silhouettes (lengths and rigid groups kept).
 
     Parameters
@@ -356,8 +356,6 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     end_targets : (J, 3) float64, optional
         Per joint the point it should reach (NaN: none), e.g. the frame's
         own Reeb graph's end nodes for the branches' end joints.
-    previous : (J, 3) float64, optional
-        The previous frame's fit.
     rigid_pairs : sequence of (int, int, float)
         Sibling joint pairs whose distance is kept exactly (the pelvis's and
         the thorax's shapes; see :func:`reebkin.kin.refine.refine_frame`).
@@ -386,11 +384,11 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
       sample's depth (:class:`~reebkin.kin.silhouettefield.SilhouetteField`);
     * coverage: per hull point ``max(min_j (|q - bone_j| - radius_j), 0)``;
     * ends: ``x_j - target_j`` where a target is given;
-    * time and prior: ``x - previous``, ``x - joints``;
+    * prior: ``x - joints``;
 
     the samples of one bone weighing together as one residual of the bone.
     The data terms vanish where the data agree with the bones, so the
-    anchors (time, prior) keep every joint that is already consistent with
+    anchor (prior) keeps every joint that is already consistent with
     the frame where the chains put it, and a limb outside the body moves
     the least way into it. They are minimised by
     :func:`scipy.optimize.least_squares` (trust-region reflective) with the
@@ -453,7 +451,7 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     per_sample = 1.0 / np.sqrt(len(t))
     scale = {"inside": w.inside * per_sample, "silhouette": w.silhouette * per_sample,
              "coverage": w.coverage / np.sqrt(max(len(q), 1)),
-             "ends": w.ends, "time": w.time, "prior": w.prior}
+             "ends": w.ends, "prior": w.prior}
     cache = {}
 
     def evaluate(params):
@@ -508,9 +506,6 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
         if len(ends) and w.ends > 0:
             res.append(scale["ends"] * (x[ends] - end_xyz).ravel())
             jac.append(scale["ends"] * per_joint[ends].reshape(-1, art.size))
-        if previous is not None and w.time > 0:
-            res.append(scale["time"] * (x - previous).ravel())
-            jac.append(scale["time"] * per_joint.reshape(-1, art.size))
         res.append(scale["prior"] * (x - start).ravel())
         jac.append(scale["prior"] * per_joint.reshape(-1, art.size))
         cache.clear()
@@ -525,9 +520,49 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, previ
     return evaluate(fit.x)[2].copy()
 
 
+def _fit_one(task, f):
+    """Frame `f` of a :func:`fit_volumes` task, its hull read and dropped here."""
+    positions, parents, lengths, volumes, end_targets, radii, pairs, weights = task
+    # One field at a time: a clip's fields together would hold gigabytes.
+    shape = _as_shape(volumes[f])
+    field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
+    views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
+    targets = None if end_targets is None else end_targets[f]
+    return fit_frame(positions[f], parents, lengths, field, radii, end_targets=targets,
+                     rigid_pairs=pairs, weights=weights, silhouettes=views)
+
+
+_TASK = None
+
+
+def _one_blas_thread():
+    # A job's BLAS gets the job's threads; each worker already is one of them, and a worker
+    # with threads of its own would spin against the others.
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
+def _fit_forked(f):
+    return _fit_one(_TASK, f)
+
+
+def _fit_parallel(task, frames, workers):
+    """:func:`_fit_one` over `frames` in forked processes (the task is inherited, not pickled)."""
+    import multiprocessing
+
+    global _TASK
+    _TASK = task
+    try:
+        with multiprocessing.get_context("fork").Pool(workers, initializer=_one_blas_thread) as pool:
+            return pool.map(_fit_forked, frames, chunksize=1)
+    finally:
+        _TASK = None
+
+
 def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, observed=None,
-                rigid_groups=(), weights=None, radii=None):
-    """Every frame's joints fitted into its hull and silhouettes, frame after frame.
+                rigid_groups=(), weights=None, radii=None, workers=1):
+    """Every frame's joints fitted into its hull and silhouettes, each frame on its own.
 
     Parameters
     ----------
@@ -548,6 +583,9 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
     weights : ShapeFitWeights, optional
     radii : (J,) float64, optional
         Link thicknesses; default learnt with :func:`link_radii`.
+    workers : int
+        Processes fitting frames at once (the frames are independent, so the
+        result does not depend on it).
 
     Returns
     -------
@@ -578,16 +616,10 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
             for b in group[i + 1:]:
                 d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
                 pairs.append((a, b, float(np.median(d))))
-    out = np.empty_like(positions)
-    previous = None
-    for f in range(len(positions)):
-        # One field at a time: a clip's fields together would hold gigabytes.
-        shape = _as_shape(volumes[f])
-        field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
-        views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
-        targets = None if end_targets is None else end_targets[f]
-        out[f] = fit_frame(positions[f], parents, lengths, field, radii, end_targets=targets,
-                           previous=previous, rigid_pairs=pairs, weights=weights,
-                           silhouettes=views)
-        previous = out[f]
+    task = (positions, parents, lengths, volumes, end_targets, radii, pairs, weights)
+    frames = range(len(positions))
+    if workers <= 1 or len(positions) < 2:
+        out = np.stack([_fit_one(task, f) for f in frames])
+    else:
+        out = np.stack(_fit_parallel(task, frames, workers))
     return impose_lengths(out, parents, lengths), radii

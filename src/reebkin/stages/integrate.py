@@ -47,6 +47,9 @@ def add_arguments(parser):
                              "was carved from; default: the studio's own silhouettes, if it has "
                              "them); read only with integrate.chain_pose_fit 'volume'")
     parser.add_argument("--frames", type=parse_frames, required=True, help="all frames, e.g. 0-79")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes for the per-frame volume fit (the job's threads; the "
+                             "result does not depend on it)")
     parser.add_argument("--fps", type=float, default=None,
                         help="frame rate written to the BVH (default: the studio manifest's fps)")
     add_studio_arguments(parser, required=False)
@@ -161,7 +164,8 @@ def run(args):
     volumes = (_Hulls(args.hulls, frames, studio=studio, silhouettes=args.silhouettes)
                if params.method == "chains" and params.chain_pose_fit == "volume" else None)
     structure = integrate_structures(structures, fits, samples.index(frames), params=params,
-                                     graphs=graphs, surfaces=surfaces, volumes=volumes)
+                                     graphs=graphs, surfaces=surfaces, volumes=volumes,
+                                     workers=max(1, args.workers))
     structure = dataclasses.replace(structure, frames=samples.frame(structure.frames))
     if studio is not None and not studio.axes.is_identity:
         # Out in the studio's own axes: a rotation only (the table says mm, the BVH its unit_scale).
