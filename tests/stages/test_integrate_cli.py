@@ -72,6 +72,21 @@ def test_hulls_carry_the_masks_the_hull_used_and_leave_out_dropped_cameras(tmp_p
     assert first.occupancy.sum() == 1 and first.voxel_size == pytest.approx(0.1)
 
 
+def test_hulls_read_a_frames_masks_only_when_they_are_used(tmp_path):
+    # The link thicknesses read every frame's hull first: the masks wait for the fit.
+    from reebkin.stages.integrate import _Hulls
+    from reebkin.studio import load_studio
+
+    _tiny_studio(tmp_path)
+    hulls = _Hulls(str(tmp_path / "{frame}.hull.npz"), [0, 1], studio=load_studio(tmp_path),
+                   silhouettes=str(tmp_path / "sil" / "{camera}" / "{frame}.png"))
+    shape = hulls[0]
+    (tmp_path / "sil" / "a" / "000000.png").unlink()
+    assert len(shape.masks) == 2 and shape.occupancy.sum() == 1
+    # Read after the file went: an absent mask is None (read at once, it would be an array).
+    assert shape.masks[0] is None and shape.masks[1].shape == (6, 8)
+
+
 def test_hulls_without_silhouettes_give_the_hull_alone(tmp_path):
     from reebkin.stages.integrate import _Hulls
 

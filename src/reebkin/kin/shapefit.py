@@ -112,7 +112,7 @@ class FrameShape:
     voxel_size : float
     cameras : tuple of reebkin.camera.Camera
         Empty: no silhouettes (a volumes or meshes studio).
-    masks : tuple of (H, W) array or None
+    masks : sequence of (H, W) array or None
         One per camera (None: the camera is left out this frame, e.g. dropped
         as inconsistent by the hull stage).
     """

@@ -7,6 +7,7 @@ table in millimetres. The frames are the sequence's consecutive samples
 outputs carry the studio's frame numbers.
 """
 
+import collections.abc
 import dataclasses
 import logging
 import time
@@ -125,11 +126,29 @@ class _Hulls:
         hull = load_hull(self.paths[i])
         masks = ()
         if self.cameras:
-            masks = read_masks(self.silhouettes, self.cameras, self.frames[i], self.studio)
-            masks = tuple(None if c.id in hull.dropped else m
-                          for c, m in zip(self.cameras, masks))
+            masks = _FrameMasks(lambda: read_masks(self.silhouettes, self.cameras, self.frames[i],
+                                                   self.studio),
+                                [c.id in hull.dropped for c in self.cameras])
         return FrameShape(occupancy=hull.occupancy, origin=hull.origin,
                           voxel_size=hull.voxel_size, cameras=self.cameras, masks=masks)
+
+
+class _FrameMasks(collections.abc.Sequence):
+    """One frame's masks, read on first use (the link thicknesses need the hulls alone).
+
+    A camera the hull stage dropped from the frame gives None.
+    """
+
+    def __init__(self, read, dropped):
+        self._read, self._dropped, self._masks = read, list(dropped), None
+
+    def __len__(self):
+        return len(self._dropped)
+
+    def __getitem__(self, k):
+        if self._masks is None:
+            self._masks = tuple(None if gone else m for gone, m in zip(self._dropped, self._read()))
+        return self._masks[k]
 
 
 def run(args):
