@@ -342,8 +342,8 @@ def distance_to_silhouette(camera, mask):
     if mask.shape != (camera.height, camera.width):
         raise ValueError(f"camera '{camera.id}': mask {mask.shape} is not (height, width) "
                          f"({camera.height}, {camera.width})")
-    person = mask != 0
-    if not person.any():
+    # Non-zero pixels get their distance to the nearest zero one: the background is 1, the person 0.
+    background = (mask == 0).view(np.uint8)
+    if background.all():
         return None
-    background = np.where(person, 0, 255).astype(np.uint8)
     return cv2.distanceTransform(background, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)

@@ -65,6 +65,9 @@ MIN_RADIUS_FRAMES = 3
 LOSS_SCALE_M = 0.03
 #: Function evaluations per frame (each with its Jacobian); the fit starts near its answer.
 MAX_EVALUATIONS = 30
+#: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
+#: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
+FIT_TOLERANCE = 1e-4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -516,7 +519,7 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid
 
     fit = least_squares(lambda p: evaluate(p)[0], np.zeros(art.size), jac=lambda p: evaluate(p)[1],
                         method="trf", loss="linear",
-                        max_nfev=MAX_EVALUATIONS, x_scale="jac")
+                        max_nfev=MAX_EVALUATIONS, x_scale="jac", ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
     return evaluate(fit.x)[2].copy()
 
 
