@@ -65,12 +65,24 @@ class SilhouetteField:
         if len(cameras) != len(masks):
             raise ValueError(f"{len(cameras)} cameras but {len(masks)} masks")
         self.cameras = []
-        self._tables = []
+        tables = []
         for cam, mask in zip(cameras, masks):
             table = None if mask is None else distance_to_silhouette(cam, mask)
             if table is not None:
                 self.cameras.append(cam)
-                self._tables.append(table.astype(np.float64))
+                tables.append(table)
+        # One stack of the tables, so that a single interpolation serves every camera; a
+        # smaller image is padded with its own border, which is what a lookup there reads.
+        size = np.array([t.shape for t in tables], dtype=np.int64).reshape(-1, 2)
+        top = size.max(axis=0) if len(size) else np.ones(2, dtype=np.int64)
+        self._tables = np.stack([np.pad(t, ((0, top[0] - t.shape[0]), (0, top[1] - t.shape[1])),
+                                        mode="edge") for t in tables]).astype(np.float64) \
+            if tables else np.zeros((0, 1, 1))
+        self._size = size
+        self._R = np.array([c.R for c in self.cameras], dtype=np.float64).reshape(-1, 3, 3)
+        self._t = np.array([c.t for c in self.cameras], dtype=np.float64).reshape(-1, 3)
+        self._f = np.array([[c.K[0, 0], c.K[1, 1]] for c in self.cameras],
+                           dtype=np.float64).reshape(-1, 2)
 
     def __len__(self):
         return len(self.cameras)
@@ -83,39 +95,42 @@ class SilhouetteField:
         """
         points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         n, c = len(points), len(self.cameras)
-        dist = np.zeros((n, c))
-        grad = np.zeros((n, c, 3))
-        for k, (cam, table) in enumerate(zip(self.cameras, self._tables)):
-            uv, z = project(cam, points)
-            ahead = z > 0
-            if not ahead.any():
-                continue
-            u, v, z = uv[ahead, 0], uv[ahead, 1], z[ahead]
-            h, w = table.shape
-            uc, vc = np.clip(u, 0, w - 1), np.clip(v, 0, h - 1)
-            off_u, off_v = u - uc, v - vc
-            s = GRADIENT_STEP_PX
-            at = np.stack([np.concatenate([vc, vc, vc, vc - s, vc + s]),
-                           np.concatenate([uc, uc - s, uc + s, uc, uc])])
-            vals = map_coordinates(table, at, order=1, mode="nearest").reshape(5, -1)
-            off = np.hypot(off_u, off_v)
-            d_px = vals[0] + off
-            du = (vals[2] - vals[1]) / (2 * s)
-            dv = (vals[4] - vals[3]) / (2 * s)
-            beyond = off > 0
-            # Off the image the distance grows along the way back to the border.
-            du = np.where(beyond, du + off_u / np.maximum(off, 1e-12), du)
-            dv = np.where(beyond, dv + off_v / np.maximum(off, 1e-12), dv)
-            focal = 0.5 * (cam.K[0, 0] + cam.K[1, 1])
-            xc = points[ahead] @ cam.R.T + cam.t
-            # d(u, v)/d x_cam of the pinhole, then d x_cam / d X = R.
-            duv = np.zeros((len(z), 2, 3))
-            duv[:, 0, 0] = cam.K[0, 0] / z
-            duv[:, 0, 2] = -cam.K[0, 0] * xc[:, 0] / z ** 2
-            duv[:, 1, 1] = cam.K[1, 1] / z
-            duv[:, 1, 2] = -cam.K[1, 1] * xc[:, 1] / z ** 2
-            g_cam = (z / focal)[:, None] * (du[:, None] * duv[:, 0] + dv[:, None] * duv[:, 1])
-            g_cam[:, 2] += d_px / focal
-            dist[ahead, k] = d_px * z / focal
-            grad[ahead, k] = g_cam @ cam.R
-        return dist, grad
+        if c == 0 or n == 0:
+            return np.zeros((n, c)), np.zeros((n, c, 3))
+        projected = [project(cam, points) for cam in self.cameras]
+        uv = np.stack([p[0] for p in projected])                          # (C, n, 2)
+        z = np.stack([p[1] for p in projected])                           # (C, n)
+        ahead = z > 0
+        uv = np.where(ahead[..., None], uv, 0.0)
+        z = np.where(ahead, z, 1.0)
+        h, w = self._size[:, 0, None], self._size[:, 1, None]
+        u, v = uv[..., 0], uv[..., 1]
+        uc, vc = np.clip(u, 0, w - 1), np.clip(v, 0, h - 1)
+        off_u, off_v = u - uc, v - vc
+        s = GRADIENT_STEP_PX
+        k = np.broadcast_to(np.arange(c, dtype=np.float64)[:, None], (c, n))
+        at = np.stack([np.tile(k, 5).ravel(),
+                       np.concatenate([vc, vc, vc, vc - s, vc + s], axis=1).ravel(),
+                       np.concatenate([uc, uc - s, uc + s, uc, uc], axis=1).ravel()])
+        vals = map_coordinates(self._tables, at, order=1, mode="nearest").reshape(c, 5, n)
+        off = np.hypot(off_u, off_v)
+        d_px = vals[:, 0] + off
+        du = (vals[:, 2] - vals[:, 1]) / (2 * s)
+        dv = (vals[:, 4] - vals[:, 3]) / (2 * s)
+        beyond = off > 0
+        # Off the image the distance grows along the way back to the border.
+        du = np.where(beyond, du + off_u / np.maximum(off, 1e-12), du)
+        dv = np.where(beyond, dv + off_v / np.maximum(off, 1e-12), dv)
+        fx, fy = self._f[:, 0, None], self._f[:, 1, None]
+        focal = 0.5 * (fx + fy)
+        xc = np.einsum("cij,nj->cni", self._R, points) + self._t[:, None]
+        # d(u, v)/d x_cam of the pinhole, then d x_cam / d X = R.
+        g_cam = np.zeros((c, n, 3))
+        g_cam[..., 0] = du * fx / z
+        g_cam[..., 1] = dv * fy / z
+        g_cam[..., 2] = -(du * fx * xc[..., 0] + dv * fy * xc[..., 1]) / z ** 2
+        g_cam *= (z / focal)[..., None]
+        g_cam[..., 2] += d_px / focal
+        dist = np.where(ahead, d_px * z / focal, 0.0)
+        grad = np.where(ahead[..., None], np.einsum("cni,cij->cnj", g_cam, self._R), 0.0)
+        return dist.T, grad.transpose(1, 0, 2)
