@@ -68,11 +68,14 @@ datasets:
     fps: 30
     max_frames: 60
   rg_run:
+    # 30 frames (1 s, about 3.5 m of travel): 60 frames run 7 m, past the compact studio's
+    # 4.5 m camera ring; with the ring widened to fit (synth.ring_radius: null) the nearest
+    # cameras lose the runner and the hull is empty.
     kind: deepmimic
     clip: run
     loops: 3
     fps: 30
-    max_frames: 60
+    max_frames: 30
   rg_spin:
     kind: deepmimic
     clip: spin
@@ -95,6 +98,3 @@ datasets:
 synth:
   width: 400
   height: 300
-  # The ring widens only for a clip whose capture volume needs it (the run's 60 frames travel
-  # about 7 m); every other clip keeps the 4.5 m ring.
-  ring_radius: null
