@@ -1,5 +1,5 @@
 # The regression set (issue #14 item 4): every DeepMimic clip that pybullet ships, at most 60
-# frames each (30 fps; the cyclic walk and run are looped to reach 60, the other clips are not, so
+# frames each (30 fps; the cyclic walk is looped to reach 60, the run to 30 (see rg_run), the others are not, so
 # backflip, dance_a, jump, kick and spinkick have 38-53), on the adult body in a compact studio
 # (below). Never tune on it; walk and dance_a are development clips (labelled so by
 # benchmarks/bench_regression.py), the others are regression.
