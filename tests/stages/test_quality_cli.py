@@ -101,6 +101,28 @@ def test_quality_tables_have_the_known_answers(studio, tmp_path):
     assert joints.loc["l", "branch"] == "left_arm"
 
 
+def test_a_camera_the_hull_dropped_does_not_judge_its_frame(studio, tmp_path):
+    # Frame 2 of camera c00 shows a blob in a corner, not the sphere; the hull stage dropped it.
+    import shutil
+
+    root = tmp_path / "studio"
+    shutil.copytree(studio, root)
+    wrong = np.zeros((360, 480), np.uint8)
+    wrong[:20, :20] = 255
+    cv2.imwrite(str(root / "sil" / "c00" / "000002.png"), wrong)
+    with np.load(root / "hull" / "000002.hull.npz") as h:
+        hull = dict(h)
+    out = tmp_path / "out"
+    out.mkdir()
+    assert _quality(root, out) == 0
+    counted = pd.read_csv(out / "q.tsv", sep="\t")["inside_silhouettes_pct"].tolist()
+    assert counted[2] == 0.0 and counted[:2] == [75.0, 75.0]
+    save_npz(root / "hull" / "000002.hull.npz", **hull, dropped=np.array(["c00"]),
+             dropped_share=np.array([1.0]))
+    assert _quality(root, out) == 0
+    assert pd.read_csv(out / "q.tsv", sep="\t")["inside_silhouettes_pct"].tolist() == [75.0] * N_FRAMES
+
+
 def test_swapped_arms_in_one_frame_count_two_swaps(studio, tmp_path):
     table = pd.read_parquet(studio / "joints.parquet")
     l, r = (table["frame"] == 3) & (table["joint"] == "l"), (table["frame"] == 3) & (table["joint"] == "r")

@@ -172,7 +172,7 @@ def run(args):
 
     worst = [[] for _ in range(n)]
     bones = [[] for _ in range(n)]
-    missing_masks = 0
+    missing_masks = dropped_views = 0
     for k, frame in enumerate(frames):
         frame = int(frame)
         masks = read_masks(args.silhouettes, cameras, frame, studio)
@@ -180,8 +180,12 @@ def run(args):
         if cameras and all(m is None for m in masks):
             raise ReebkinError(f"{args.silhouettes or studio.manifest}: frame {frame} has no silhouette of "
                                "any camera; give the pattern the hull stage used")
-        silhouettes = SilhouetteDistance(cameras, masks) if cameras else None
         h = load_hull(args.hulls.format(frame=f"{frame:06d}"))
+        # A camera whose silhouette the hull stage found inconsistent and dropped from the frame
+        # judges nothing there either: its mask is wrong (criteria of the data the result used).
+        dropped_views += sum(c.id in h.dropped for c in cameras)
+        masks = [None if c.id in h.dropped else m for c, m in zip(cameras, masks)]
+        silhouettes = SilhouetteDistance(cameras, masks) if cameras else None
         hull = HullDistance(h.occupancy, h.origin, h.voxel_size)
         for m, (_, positions, parents, *_rest) in enumerate(loaded):
             world = joints_to_world(positions[k], studio)
@@ -195,6 +199,8 @@ def run(args):
             bones[m].append(bone_inside_hull(world, parents[k], hull))
     if missing_masks:
         log.warning("%s: %d silhouettes absent (those cameras were not checked)", args.silhouettes, missing_masks)
+    if dropped_views:
+        log.info("%d silhouettes the hull stage dropped as inconsistent were not checked", dropped_views)
 
     for m, method in enumerate(args.methods):
         _, _, _, fixed, fixed_parents, branches = loaded[m]
