@@ -275,3 +275,22 @@ def test_cli_unknown_camera(tmp_path, capsys):
     ds, _, _ = _dataset(tmp_path)
     assert main(["silhouettes", "--dataset", str(ds), "--camera", "c07", "--output", str(tmp_path / "{frame}.png")]) == 2
     assert "camera 'c07' is not listed" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("margin", [0, 3, 40])
+def test_distance_window_equals_the_whole_images_table_there(margin):
+    from types import SimpleNamespace
+
+    from reebkin.hull.silhouette import distance_to_silhouette
+    cam = SimpleNamespace(id="c", width=50, height=30)
+    mask = np.zeros((30, 50), np.uint8)
+    mask[10:14, 20:31] = 255
+    mask[18, 12] = 255
+    whole, zero = distance_to_silhouette(cam, mask)
+    window, corner = distance_to_silhouette(cam, mask, margin=margin)
+    assert zero.tolist() == [0, 0]
+    assert corner.tolist() == [max(10 - margin, 0), max(12 - margin, 0)]
+    h, w = window.shape
+    assert (h, w) == (min(18 + margin, 29) - corner[0] + 1, min(30 + margin, 49) - corner[1] + 1)
+    # Exact Euclidean distances in both, to float32 rounding.
+    np.testing.assert_allclose(window, whole[corner[0]:corner[0] + h, corner[1]:corner[1] + w], rtol=1e-6)

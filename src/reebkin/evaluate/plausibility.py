@@ -104,7 +104,7 @@ class SilhouetteDistance:
             if mask is None:
                 self._tables.append(None)
                 continue
-            table = distance_to_silhouette(cam, mask)
+            table, _ = distance_to_silhouette(cam, mask)
             # No silhouette pixel anywhere: every point is infinitely far from one.
             self._tables.append(np.full((cam.height, cam.width), np.inf, np.float32) if table is None else table)
 

@@ -309,7 +309,7 @@ def read_camera_frames(dataset, camera, frames):
     yield from read(studio, camera, frames)
 
 
-def distance_to_silhouette(camera, mask):
+def distance_to_silhouette(camera, mask, *, margin=None):
     """Each pixel's distance (pixels) to the nearest silhouette pixel of one camera's mask.
 
     Parameters
@@ -318,11 +318,18 @@ def distance_to_silhouette(camera, mask):
         The camera the mask belongs to (its image size is checked).
     mask : (height, width) array
         Nonzero on the person.
+    margin : int, optional
+        Only the window of the silhouette's bounding box grown by `margin`
+        pixels (clipped to the image): the distances there are exact, since
+        the window holds every silhouette pixel, and cost a fraction of the
+        whole image's. None: the whole image.
 
     Returns
     -------
-    table : (height, width) float32 or None
+    table : (h, w) float32 or None
         0 on the silhouette; None when the mask has no silhouette pixel.
+    corner : (2,) int64
+        Image row and column of ``table[0, 0]`` (zeros for the whole image).
 
     Raises
     ------
@@ -333,17 +340,26 @@ def distance_to_silhouette(camera, mask):
     --------
     >>> from types import SimpleNamespace
     >>> cam = SimpleNamespace(id="c", width=4, height=1)
-    >>> distance_to_silhouette(cam, np.array([[1, 0, 0, 0]])).tolist()
-    [[0.0, 1.0, 2.0, 3.0]]
-    >>> distance_to_silhouette(cam, np.zeros((1, 4))) is None
+    >>> table, corner = distance_to_silhouette(cam, np.array([[1, 0, 0, 0]]))
+    >>> table.tolist(), corner.tolist()
+    ([[0.0, 1.0, 2.0, 3.0]], [0, 0])
+    >>> distance_to_silhouette(cam, np.array([[0, 0, 1, 0]]), margin=1)[0].tolist()
+    [[1.0, 0.0, 1.0]]
+    >>> distance_to_silhouette(cam, np.zeros((1, 4)))[0] is None
     True
     """
     mask = np.asarray(mask)
     if mask.shape != (camera.height, camera.width):
         raise ValueError(f"camera '{camera.id}': mask {mask.shape} is not (height, width) "
                          f"({camera.height}, {camera.width})")
+    corner = np.zeros(2, dtype=np.int64)
     # Non-zero pixels get their distance to the nearest zero one: the background is 1, the person 0.
     background = (mask == 0).view(np.uint8)
     if background.all():
-        return None
-    return cv2.distanceTransform(background, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        return None, corner
+    if margin is not None:
+        rows = np.flatnonzero(~background.all(axis=1))
+        cols = np.flatnonzero(~background.all(axis=0))
+        corner = np.array([max(rows[0] - margin, 0), max(cols[0] - margin, 0)], dtype=np.int64)
+        background = background[corner[0]:rows[-1] + margin + 1, corner[1]:cols[-1] + margin + 1]
+    return cv2.distanceTransform(background, cv2.DIST_L2, cv2.DIST_MASK_PRECISE), corner

@@ -20,6 +20,10 @@ __all__ = ["SilhouetteField"]
 
 #: Pixel step (either side) of the central difference that gives the distance's image gradient.
 GRADIENT_STEP_PX = 1.0
+#: Pixels kept around each silhouette's bounding box in its distance table: exact within, and
+#: beyond it the distance grows along the way back to the window (as off the image), which
+#: still points a stray bone home; a tenth of the whole image's pixels on the walk.
+TABLE_MARGIN_PX = 32
 
 
 class SilhouetteField:
@@ -38,12 +42,13 @@ class SilhouetteField:
     Notes
     -----
     Each camera's table is the Euclidean distance transform of its
-    background (:func:`cv2.distanceTransform`, exact L2), in pixels, sampled
+    background (:func:`cv2.distanceTransform`, exact L2) over the
+    silhouette's bounding box grown by :data:`TABLE_MARGIN_PX`, in pixels, sampled
     bilinearly at the projection of the point (:func:`reebkin.camera.project`,
     lens distortion included); a pixel distance ``d`` at depth ``z`` is
     ``d z / f`` metres across the ray (``f`` the mean focal length), as in
     :class:`reebkin.evaluate.plausibility.SilhouetteDistance`. A projection
-    off the image is clamped to the border plus the way to it. The gradient
+    off the table is clamped to its border plus the way to it. The gradient
     combines the table's central difference in the image with the pinhole
     derivative of the projection (distortion left out of the derivative
     only: a step direction, not the distance itself).
@@ -65,12 +70,16 @@ class SilhouetteField:
         if len(cameras) != len(masks):
             raise ValueError(f"{len(cameras)} cameras but {len(masks)} masks")
         self.cameras = []
-        tables = []
+        tables, corners = [], []
         for cam, mask in zip(cameras, masks):
-            table = None if mask is None else distance_to_silhouette(cam, mask)
+            if mask is None:
+                continue
+            table, corner = distance_to_silhouette(cam, mask, margin=TABLE_MARGIN_PX)
             if table is not None:
                 self.cameras.append(cam)
                 tables.append(table)
+                corners.append(corner[::-1])
+        self._corner = np.array(corners, dtype=np.float64).reshape(-1, 2)     # (u, v) of [0, 0]
         # One stack of the tables, so that a single interpolation serves every camera; a
         # smaller image is padded with its own border, which is what a lookup there reads.
         size = np.array([t.shape for t in tables], dtype=np.int64).reshape(-1, 2)
@@ -104,7 +113,7 @@ class SilhouetteField:
         uv = np.where(ahead[..., None], uv, 0.0)
         z = np.where(ahead, z, 1.0)
         h, w = self._size[:, 0, None], self._size[:, 1, None]
-        u, v = uv[..., 0], uv[..., 1]
+        u, v = uv[..., 0] - self._corner[:, 0, None], uv[..., 1] - self._corner[:, 1, None]
         uc, vc = np.clip(u, 0, w - 1), np.clip(v, 0, h - 1)
         off_u, off_v = u - uc, v - vc
         s = GRADIENT_STEP_PX
@@ -118,7 +127,7 @@ class SilhouetteField:
         du = (vals[:, 2] - vals[:, 1]) / (2 * s)
         dv = (vals[:, 4] - vals[:, 3]) / (2 * s)
         beyond = off > 0
-        # Off the image the distance grows along the way back to the border.
+        # Off the table the distance grows along the way back to its border.
         du = np.where(beyond, du + off_u / np.maximum(off, 1e-12), du)
         dv = np.where(beyond, dv + off_v / np.maximum(off, 1e-12), dv)
         fx, fy = self._f[:, 0, None], self._f[:, 1, None]
