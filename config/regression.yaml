@@ -1,5 +1,6 @@
 # The regression set (issue #14 item 4): every DeepMimic clip that pybullet ships, at most 60
-# frames each (30 fps; the cyclic walk is looped to reach 60, the run to 30 (see rg_run), the others are not, so
+# frames each (30 fps; the cyclic walk is looped to reach 60, the run to 30 (see rg_run), the
+# others are not, so
 # backflip, dance_a, jump, kick and spinkick have 38-53), on the adult body in a compact studio
 # (below). Never tune on it; walk and dance_a are development clips (labelled so by
 # benchmarks/bench_regression.py), the others are regression.
@@ -69,8 +70,8 @@ datasets:
     max_frames: 60
   rg_run:
     # 30 frames (1 s, about 3.5 m of travel): 60 frames run 7 m, past the compact studio's
-    # 4.5 m camera ring; with the ring widened to fit (synth.ring_radius: null) the nearest
-    # cameras lose the runner and the hull is empty.
+    # 4.5 m camera ring; with the ring widened just enough (4.64 m) the nearest cameras lose
+    # the runner and the hull is empty.
     kind: deepmimic
     clip: run
     loops: 3

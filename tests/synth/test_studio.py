@@ -106,16 +106,3 @@ def test_distortion_and_calibration_round_trip(tmp_path):
         np.testing.assert_allclose(a.K, b.K)
         np.testing.assert_allclose(b.dist, [-0.05, 0, 0, 0, 0])
         np.testing.assert_allclose(a.R, b.R)
-
-
-@pytest.mark.parametrize("half_x, expected", [(1.0, 4.5), (4.0, np.hypot(4.0, 1.0) + 0.5)])
-def test_fit_ring_radius_widens_only_when_the_volume_needs_it(half_x, expected):
-    from reebkin.synth.studio import fit_ring_radius
-    lo, hi = np.array([-half_x, 0.0, -1.0]), np.array([half_x, 2.0, 1.0])
-    radius = fit_ring_radius(lo, hi)
-    assert radius == pytest.approx(expected)
-    # The fitted ring is accepted by make_studio, and every camera stands outside the volume.
-    cams = make_studio(lo, hi, n_cameras=4, heights=(1.0,), radius=radius, width=64, height=48,
-                       fov_deg=None, margin=0.1, k1=0.0)
-    centres = np.array([-c.R.T @ c.t for c in cams])
-    assert np.all(np.hypot(centres[:, 0], centres[:, 2]) >= np.hypot(half_x, 1.0))

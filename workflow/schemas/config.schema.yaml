@@ -134,12 +134,9 @@ properties:
         - 1.5
         - 2.5
       ring_radius:
-        type:
-        - number
-        - 'null'
+        type: number
         exclusiveMinimum: 0.0
-        description: 'Radius of the camera rings around the capture volume centre, metres; null: 4.5 m,
-          or wider when the motion''s capture volume needs it.'
+        description: Radius of the camera rings around the capture volume centre, metres.
         default: 4.5
       fov_deg:
         type:

@@ -14,5 +14,5 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
     "dataset": ["VIDEO_EXTENSIONS", "SynthParams", "load_source_motion", "place_motion",
                 "synthesise_dataset"],
     "render": ["PART_COLOURS", "RenderedFrame", "Renderer", "camera_rays", "render_frame"],
-    "studio": ["fit_focal", "fit_ring_radius", "look_at", "make_studio", "ring_positions"],
+    "studio": ["fit_focal", "look_at", "make_studio", "ring_positions"],
 })

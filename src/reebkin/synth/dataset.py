@@ -18,7 +18,6 @@ from ..atomic import atomic_dir
 from ..errors import ReebkinError
 from ..params import from_mapping, param
 from ..progress import FrameProgress
-from .studio import RING_RADIUS_M
 
 __all__ = ["SynthParams", "synthesise_dataset", "load_source_motion", "place_motion", "VIDEO_EXTENSIONS"]
 
@@ -38,9 +37,8 @@ class SynthParams:
     height: int = param(480, "Image height, pixels.", minimum=16)
     ring_heights: tuple[float, ...] = param((0.5, 1.5, 2.5), "Heights of the camera rings above the floor, "
                                             "metres; the cameras are split evenly over them.", minimum=0.05)
-    ring_radius: float | None = param(RING_RADIUS_M, "Radius of the camera rings around the capture volume "
-                                      "centre, metres; null: 4.5 m, or wider when the motion's capture "
-                                      "volume needs it.", exclusive_minimum=0.0)
+    ring_radius: float = param(4.5, "Radius of the camera rings around the capture volume centre, metres.",
+                               exclusive_minimum=0.0)
     fov_deg: float | None = param(None, "Horizontal field of view, degrees; null fits every camera's focal "
                                   "length to the capture volume.", exclusive_minimum=0.0, maximum=170.0)
     view_margin: float = param(0.08, "Fraction of the half image kept free around the capture volume when "
@@ -174,7 +172,7 @@ def _studio(motion, params, seed, body):
     from .body import BodyModel
     from .builds import body_motion
     from .render import Renderer
-    from .studio import fit_ring_radius, make_studio
+    from .studio import make_studio
 
     motion = body_motion(motion, body)
     rest = rest_positions(motion.skeleton)
@@ -184,12 +182,11 @@ def _studio(motion, params, seed, body):
     lo, hi = _reach(model, motion)
     lo, hi = lo - params.volume_margin, hi + params.volume_margin
     lo[1] = 0.0
-    radius = fit_ring_radius(lo, hi) if params.ring_radius is None else params.ring_radius
     cameras = make_studio(lo, hi, n_cameras=params.n_cameras, heights=params.ring_heights,
-                          radius=radius, width=params.width, height=params.height,
+                          radius=params.ring_radius, width=params.width, height=params.height,
                           fov_deg=params.fov_deg, margin=params.view_margin, k1=params.distortion_k1)
     centre = 0.5 * (lo + hi)
-    renderer = Renderer(cameras, room_half_size=radius + params.room_margin,
+    renderer = Renderer(cameras, room_half_size=params.ring_radius + params.room_margin,
                         room_height=params.room_height, centre=(centre[0], centre[2]),
                         shadow_strength=params.shadow_strength, noise=params.noise, seed=seed)
     return motion, model, rest, cameras, renderer

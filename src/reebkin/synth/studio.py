@@ -16,8 +16,6 @@ __all__ = ["look_at", "ring_positions", "fit_focal", "make_studio"]
 
 _UP = np.array([0.0, 1.0, 0.0])
 _MIN_CLEARANCE = 0.5   # metres between a camera and the capture volume
-# The paper's studio ring, metres; a motion that travels farther gets a wider ring (fit_ring_radius).
-RING_RADIUS_M = 4.5
 
 
 def look_at(centre, target):
@@ -124,36 +122,6 @@ def fit_focal(R, t, width, height, corners, *, margin):
     return float(min(fx.min(), fy.min()))
 
 
-def _least_radius(lo, hi):
-    # The cameras stand on a ring around the volume's vertical axis: its horizontal half-diagonal
-    # plus the clearance.
-    return float(np.hypot(*(0.5 * (hi - lo))[[0, 2]])) + _MIN_CLEARANCE
-
-
-def fit_ring_radius(volume_lo, volume_hi):
-    """The ring radius for a capture volume: :data:`RING_RADIUS_M`, or wider when the volume needs it.
-
-    Parameters
-    ----------
-    volume_lo, volume_hi : (3,) float64
-        Corners of the capture volume, metres (y up).
-
-    Returns
-    -------
-    float
-        ``max(RING_RADIUS_M, half horizontal diagonal + 0.5 m)``.
-
-    Examples
-    --------
-    >>> fit_ring_radius(np.array([-1., 0, -1]), np.array([1., 2, 1]))
-    4.5
-    >>> round(fit_ring_radius(np.array([-4., 0, -1]), np.array([4., 2, 1])), 3)
-    4.623
-    """
-    lo, hi = np.asarray(volume_lo, dtype=np.float64), np.asarray(volume_hi, dtype=np.float64)
-    return max(RING_RADIUS_M, _least_radius(lo, hi))
-
-
 def make_studio(volume_lo, volume_hi, *, n_cameras, heights, radius, width, height, fov_deg,
                 margin, k1):
     """The camera ring around a capture volume.
@@ -199,11 +167,10 @@ def make_studio(volume_lo, volume_hi, *, n_cameras, heights, radius, width, heig
     lo, hi = np.asarray(volume_lo, dtype=np.float64), np.asarray(volume_hi, dtype=np.float64)
     centre = 0.5 * (lo + hi)
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    needed = _least_radius(lo, hi)
-    if radius < needed:
+    reach = float(np.hypot(*(0.5 * (hi - lo))[[0, 2]]))
+    if radius < reach + _MIN_CLEARANCE:
         raise ReebkinError(f"synth params: ring_radius {radius:g} m is inside the capture volume "
-                           f"(needs >= {needed:.2f} m); increase 'ring_radius', or set it to null "
-                           f"to fit the ring to the motion")
+                           f"(needs >= {reach + _MIN_CLEARANCE:.2f} m); increase 'ring_radius'")
     cameras = []
     for i, c in enumerate(ring_positions(n_cameras, heights=heights, radius=radius, centre=centre)):
         R, t = look_at(c, centre)
