@@ -3,7 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from reebkin.camera import Camera, camera_center, load_calibration, project, save_calibration
+from reebkin.camera import (Camera, camera_center, load_calibration, project, project_stacked,
+                            save_calibration)
 from reebkin.errors import ReebkinError
 
 
@@ -48,6 +49,22 @@ def test_radial_distortion_pushes_points_outward():
     plain, _ = project(_camera(), p)
     barrel, _ = project(_camera(dist=(0.1, 0, 0, 0, 0)), p)
     assert abs(barrel[0, 0] - 320) > abs(plain[0, 0] - 320)
+
+
+def test_stacked_projection_is_each_camera_s_own():
+    # Three cameras, one with lens distortion, one seeing a point behind it (NaN, negative z).
+    cams = [_camera(), _camera(dist=(0.1, -0.02, 0.001, 0.002, 0.01)),
+            Camera("c02", 640, 480, _camera().K, np.zeros(5), np.diag([1.0, -1.0, -1.0]),
+                   np.array([0.0, 0.0, 0.5]))]
+    pts = np.array([[0.0, 1.0, 0.0], [0.3, 1.2, -0.4], [-0.5, 0.4, 2.0]])
+    uv, z = project_stacked(np.stack([c.K for c in cams]), np.stack([c.dist for c in cams]),
+                            np.stack([c.R for c in cams]), np.stack([c.t for c in cams]), pts)
+    assert uv.shape == (3, 3, 2) and z.shape == (3, 3)
+    for k, cam in enumerate(cams):
+        one_uv, one_z = project(cam, pts)
+        np.testing.assert_array_equal(uv[k], one_uv)
+        np.testing.assert_array_equal(z[k], one_z)
+    assert np.isnan(uv[2, 2]).all() and z[2, 2] < 0
 
 
 def test_center_matches_eye():

@@ -23,7 +23,7 @@ import numpy as np
 from .atomic import write_json
 from .errors import ReebkinError
 
-__all__ = ["Camera", "project", "camera_center", "load_calibration", "save_calibration", "read_camera_entries",
+__all__ = ["Camera", "project", "project_stacked", "camera_center", "load_calibration", "save_calibration", "read_camera_entries",
            "camera_from_entry", "ROTATION_TOL", "FOCAL_MIN"]
 
 # Largest entry of |R^T R - I| of a rotation (a sheared or scaled R has det 1 but fails this).
@@ -102,21 +102,51 @@ def project(camera, points):
     >>> uv
     array([[3., 2.]])
     """
+    uv, z = project_stacked(*(np.asarray(a, dtype=np.float64)[None]
+                              for a in (camera.K, camera.dist, camera.R, camera.t)), points)
+    return uv[0], z[0]
+
+
+def project_stacked(K, dist, R, t, points):
+    """:func:`project` through C cameras at once, given as stacked parameters.
+
+    Parameters
+    ----------
+    K : (C, 3, 3) float64
+    dist : (C, 5) float64
+    R : (C, 3, 3) float64
+    t : (C, 3) float64
+    points : (n, 3) float64
+
+    Returns
+    -------
+    pixels : (C, n, 2) float64
+        NaN for points at or behind a camera.
+    depth : (C, n) float64
+
+    Examples
+    --------
+    >>> K = np.array([[[2., 0, 2], [0, 2, 2], [0, 0, 1]]] * 2)
+    >>> t = np.array([[0.0, 0, 0], [0.0, 0, 1]])
+    >>> uv, z = project_stacked(K, np.zeros((2, 5)), np.stack([np.eye(3)] * 2), t,
+    ...                         np.array([[0.5, 0.0, 1.0]]))
+    >>> uv[:, 0].tolist(), z[:, 0].tolist()
+    ([[3.0, 2.0], [2.5, 2.0]], [1.0, 2.0])
+    """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    xc = points @ camera.R.T + camera.t
-    z = xc[:, 2]
+    xc = points @ np.swapaxes(R, 1, 2) + t[:, None]
+    z = xc[..., 2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        x = np.where(z > 0, xc[:, 0] / z, np.nan)
-        y = np.where(z > 0, xc[:, 1] / z, np.nan)
-    k1, k2, p1, p2, k3 = camera.dist
+        x = np.where(z > 0, xc[..., 0] / z, np.nan)
+        y = np.where(z > 0, xc[..., 1] / z, np.nan)
+    k1, k2, p1, p2, k3 = (dist[:, k, None] for k in range(5))
     r2 = x * x + y * y
     radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
     xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
     yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-    K = camera.K
-    u = K[0, 0] * xd + K[0, 1] * yd + K[0, 2]
-    v = K[1, 1] * yd + K[1, 2]
-    return np.stack([u, v], axis=1), z
+    u = K[:, 0, 0, None] * xd + K[:, 0, 1, None] * yd + K[:, 0, 2, None]
+    v = K[:, 1, 1, None] * yd + K[:, 1, 2, None]
+    return np.stack([u, v], axis=-1), z
 
 
 def save_calibration(path, cameras):

@@ -304,6 +304,9 @@ def test_refine_carries_shoulders_with_a_bending_thorax():
                                atol=1e-9)
     again = chain_structure(graphs, targets, facing, trunk="rigid", refine=True)
     np.testing.assert_array_equal(again.positions, fitted.positions)
+    # The frames are fitted independently: two workers give one process's answer exactly.
+    forked = chain_structure(graphs, targets, facing, trunk="rigid", refine=True, workers=2)
+    np.testing.assert_array_equal(forked.positions, fitted.positions)
 
 
 def test_refine_keeps_walker_hips_and_knees():

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reebkin.kin.polyline import MAX_CORNER_SAMPLES, compass_walk, corners
+from reebkin.kin.polyline import MAX_CORNER_SAMPLES, compass_walk, corners, segment_costs
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -51,3 +51,31 @@ def test_compass_walk_steps_exact_lengths_and_goes_on_straight():
     # The last joint lies beyond the polyline's end, on the line from the previous joint.
     d1, d2 = p[-1] - got[2], got[3] - got[2]
     assert np.linalg.norm(np.cross(d1, d2)) < 1e-9 and d1 @ d2 > 0
+
+
+def _segment_cost(q, i, j):
+    """Summed squared distance of q[i..j] to the segment q[i] q[j], one point at a time."""
+    a, b = q[i], q[j]
+    total = 0.0
+    for p in q[i:j + 1]:
+        lam = np.clip(np.dot(p - a, b - a) / max(np.dot(b - a, b - a), 1e-18), 0.0, 1.0)
+        total += float(np.sum((p - a - lam * (b - a)) ** 2))
+    return total
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 9])
+def test_segment_costs_match_point_by_point(n):
+    # A zigzag (points projecting before, within and past their segment) and a repeated point.
+    q = np.stack([np.arange(n) * 0.1, 0.05 * (np.arange(n) % 2), np.zeros(n)], axis=1)
+    if n > 3:
+        q[4] = q[3]
+    before = q.copy()
+    cost = segment_costs(q)
+    assert cost.shape == (n, n)
+    for i in range(n):
+        for j in range(n):
+            if i < j:
+                assert cost[i, j] == pytest.approx(_segment_cost(q, i, j), abs=1e-15)
+            else:
+                assert cost[i, j] == np.inf
+    np.testing.assert_array_equal(q, before)

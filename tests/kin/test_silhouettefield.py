@@ -76,3 +76,17 @@ def test_wrong_mask_size_and_count_are_value_errors():
         SilhouetteField([cam], [np.zeros((5, 5), np.uint8)])
     with pytest.raises(ValueError, match="masks"):
         SilhouetteField([cam], [])
+
+
+def test_distance_alone_equals_the_distance_with_gradient():
+    # Inside, outside, off the window's table and behind a camera: the same distances.
+    cams = [_camera([0, 0, -2.0], cid="a"), _camera([2.0, 0, 0], cid="b"), _camera([0, 0, 0.5], cid="c")]
+    masks = [_disc_mask(c, [0.0, 0, 0], 6) for c in cams[:2]] + [np.zeros((SIZE, SIZE), np.uint8)]
+    masks[2][50, 50] = 255
+    field = SilhouetteField(cams, masks)
+    pts = np.array([[0.0, 0, 0], [0.3, 0.1, 0.0], [0.0, 3.0, 0.2], [0.0, 0.0, 1.0]])
+    before = pts.copy()
+    d, _ = field(pts)
+    np.testing.assert_array_equal(field.distance(pts), d)
+    np.testing.assert_array_equal(pts, before)
+    assert field.distance(np.zeros((0, 3))).shape == (0, 3)

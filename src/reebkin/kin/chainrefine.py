@@ -11,6 +11,7 @@ import numpy as np
 
 from .articulation import impose_lengths
 from .bodyparts import FIVE, rigid_groups
+from .parallel import map_frames
 from .polyline import RESAMPLE_M, compass_walk, resample
 from .refine import refine_frame
 from .sidearm import is_hanging, side_arm
@@ -21,7 +22,7 @@ __all__ = ['refine_chains', 'trace_side_arms']
 
 
 def refine_chains(positions, parents, names, branches, polylines, have, smooth_window, spine_names,
-            *, surfaces=None, weights=None):
+            *, surfaces=None, weights=None, workers=1):
     """Every frame's joints fitted to its polylines (:mod:`reebkin.kin.refine`), smoothed.
 
     The pelvis (with the first spine joint and the hips) and the thorax (the
@@ -31,7 +32,8 @@ def refine_chains(positions, parents, names, branches, polylines, have, smooth_w
     `surfaces`, a frame whose missing arm hangs in the nearest frames that
     show it is fitted again with that arm's centre line on the surface's
     side (:func:`trace_side_arms`). Returns the joints and, per arm, the number
-    of frames so traced (empty without `surfaces`).
+    of frames so traced (empty without `surfaces`). The frames are fitted in
+    `workers` processes (:func:`reebkin.kin.parallel.map_frames`).
     """
     index = {n: j for j, n in enumerate(names)}
     lengths = median_lengths(positions, parents)
@@ -47,26 +49,10 @@ def refine_chains(positions, parents, names, branches, polylines, have, smooth_w
     bones = {"trunk": [index[n] for n in (*spine_names, "neck")]}
     for b in FIVE:
         bones[b] = [j for j, br in enumerate(branches) if br == b and j not in roots]
-    out = positions.copy()
-    fitted = []
-    for f in range(len(positions)):
-        points, ends = {}, {}
-        # An arm lying on the torso merges with its level sets and pulls their centroids aside:
-        # a frame that lacks an arm has a trunk path drawn towards it, not along the spine.
-        lost_arm = not have["left_arm"][f] or not have["right_arm"][f]
-        for b in ("trunk",) + FIVE:
-            if not have[b][f] or b not in polylines[f] or (b == "trunk" and lost_arm):
-                continue
-            poly = polylines[f][b]
-            # A limb's polyline starts at its trunk anchor node, inside the torso.
-            body = poly if b in ("trunk", "head") else poly[1:]
-            if len(body) >= 2:
-                points[b] = resample(body, RESAMPLE_M)
-            if b != "trunk":
-                ends[max(bones[b])] = poly[-1]
-        out[f] = refine_frame(positions[f], parents, lengths, branch_points=points, bones=bones,
-                              end_points=ends, rigid_pairs=rigid, weights=weights)
-        fitted.append((points, ends))
+    task = (positions, parents, lengths, polylines, have, bones, rigid, weights)
+    done = map_frames(_refine_one, task, range(len(positions)), workers=workers)
+    out = np.stack([joints for joints, _ in done])
+    fitted = [targets for _, targets in done]
     traced = {}
     if surfaces is not None:
         traced = trace_side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones,
@@ -74,6 +60,28 @@ def refine_chains(positions, parents, names, branches, polylines, have, smooth_w
     if smooth_window:
         out = smooth_tracks(out, window=smooth_window)
     return impose_lengths(out, parents, lengths), traced
+
+
+def _refine_one(task, f):
+    """Frame `f` of :func:`refine_chains`: its joints and the (points, ends) they were fitted to."""
+    positions, parents, lengths, polylines, have, bones, rigid, weights = task
+    points, ends = {}, {}
+    # An arm lying on the torso merges with its level sets and pulls their centroids aside:
+    # a frame that lacks an arm has a trunk path drawn towards it, not along the spine.
+    lost_arm = not have["left_arm"][f] or not have["right_arm"][f]
+    for b in ("trunk",) + FIVE:
+        if not have[b][f] or b not in polylines[f] or (b == "trunk" and lost_arm):
+            continue
+        poly = polylines[f][b]
+        # A limb's polyline starts at its trunk anchor node, inside the torso.
+        body = poly if b in ("trunk", "head") else poly[1:]
+        if len(body) >= 2:
+            points[b] = resample(body, RESAMPLE_M)
+        if b != "trunk":
+            ends[max(bones[b])] = poly[-1]
+    joints = refine_frame(positions[f], parents, lengths, branch_points=points, bones=bones,
+                          end_points=ends, rigid_pairs=rigid, weights=weights)
+    return joints, (points, ends)
 
 
 def trace_side_arms(out, fitted, surfaces, names, branches, parents, lengths, have, bones, rigid,

@@ -100,7 +100,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
                     trunk="rigid", wrist="none", refine=False, symmetric=False,
                     arm_split=False, missing_arm="model", spine_joints=1, head="none",
-                    surfaces=None, end_weight=RefineWeights.ends):
+                    surfaces=None, end_weight=RefineWeights.ends, workers=1):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -184,6 +184,9 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     end_weight : float
         With `refine`: the weight of a branch's end node against one branch
         point (:attr:`reebkin.kin.refine.RefineWeights.ends`).
+    workers : int
+        With `refine`: processes fitting frames at once (the result does not
+        depend on it).
 
     Returns
     -------
@@ -269,7 +272,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         positions, traced = refine_chains(positions, parents, names, branches, seen.polylines,
                                           seen.have, smooth_window, SPINE_NAMES[spine_joints],
                                           surfaces=surfaces if missing_arm == "surface" else None,
-                                          weights=RefineWeights(ends=end_weight))
+                                          weights=RefineWeights(ends=end_weight),
+                                          workers=workers)
         for b, count in traced.items():
             notes.append(f"{b}: {count} of {int((~seen.have[b]).sum())} frame(s) without it "
                          "traced on the surface")

@@ -156,7 +156,8 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
         Each frame's visual hull, for method 'chains' with
         ``chain_pose_fit='volume'`` (a lazy sequence is fine).
     workers : int
-        Processes for the per-frame volume fit (the result does not depend on it).
+        Processes for the per-frame fits, onto the branches (``chain_refine``)
+        and into the volume (the result does not depend on it).
 
     Returns
     -------
@@ -313,7 +314,7 @@ def _chains(structures, fits, frames, params, graphs, surfaces, volumes, workers
         model.append((np.asarray(fits[k][1])[t], np.asarray(fits[k][2])))
     facing = _travel_facing(structures, perms, frames)
     cs = chain_structure(graphs, targets, facing, fallback=model, surfaces=surfaces,
-                         **chain_options(params))
+                         workers=workers, **chain_options(params))
     positions = cs.positions
     notes = cs.notes
     if params.chain_pose_fit == "volume":

@@ -35,17 +35,18 @@ def resample(polyline, step):
 def segment_costs(q):
     """cost[i, j]: summed squared distance of q[i..j] to the segment q[i] q[j] (i < j)."""
     n = len(q)
-    d = q[None, :] - q[:, None]                                # (i, j, 3) segment vectors
-    dd = np.maximum(np.sum(d * d, axis=2), _TINY ** 2)
-    # The points from q[i], (i, k, 3), are the segment vectors again: one projection serves both.
-    r = d
-    dot = np.einsum("ikc,ijc->ikj", r, d)                      # (i, k, j)
-    lam = np.clip(dot / dd[:, None, :], 0.0, 1.0)
-    dist2 = np.sum(r * r, axis=2)[:, :, None] - 2 * lam * dot + lam ** 2 * dd[:, None, :]
+    r = q[None, :] - q[:, None]                                # (i, k, 3): q[k] from q[i]
+    # The segment vectors from q[i] are those same vectors: one Gram matrix per start serves
+    # the projections of every point on every segment, gram[i, k, j] = r[i, k] . r[i, j].
+    gram = r @ r.transpose(0, 2, 1)
+    sq = np.einsum("ikk->ik", gram)                            # |q[k] - q[i]|^2
+    dd = np.maximum(sq, _TINY ** 2)[:, None, :]
+    lam = np.clip(gram / dd, 0.0, 1.0)
+    dist2 = sq[:, :, None] - lam * (2.0 * gram - lam * dd)
     idx = np.arange(n)
     # Only points between the segment's ends count: i <= k <= j.
-    inside = (idx[None, :, None] >= idx[:, None, None]) & (idx[None, :, None] <= idx[None, None, :])
-    cost = np.sum(np.where(inside, np.maximum(dist2, 0.0), 0.0), axis=1)
+    dist2 *= (idx[None, :, None] >= idx[:, None, None]) & (idx[None, :, None] <= idx[None, None, :])
+    cost = np.maximum(dist2, 0.0).sum(axis=1)
     return np.where(idx[:, None] < idx[None, :], cost, np.inf)
 
 

@@ -35,6 +35,7 @@ from scipy.spatial.transform import Rotation
 from ..errors import ReebkinError
 from .articulation import impose_lengths
 from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
+from .parallel import map_frames
 from .silhouettefield import SilhouetteField
 
 __all__ = ["ShapeFitWeights", "FrameShape", "VolumeField", "link_radii", "fit_frame",
@@ -186,13 +187,21 @@ class VolumeField:
         self.voxel_size = vs
         self.occupied = self.origin + vs * np.argwhere(crop)
 
+    def _located(self, points):
+        """Grid coordinates (3, n) of `points` clamped to the box, and the way (n, 3) m beyond it."""
+        g = (np.asarray(points, dtype=np.float64).reshape(-1, 3) - self.origin) / self.voxel_size
+        inner = np.clip(g, 0.0, np.array(self.sdf.shape, dtype=np.float64) - 1.0)
+        return inner.T, (g - inner) * self.voxel_size
+
+    def distance(self, points):
+        """Signed distance (n,) at `points` (n, 3): :meth:`__call__`'s without the gradient."""
+        coords, beyond = self._located(points)
+        return map_coordinates(self.sdf, coords, order=1, mode="nearest") \
+            + np.linalg.norm(beyond, axis=1)
+
     def __call__(self, points):
         """Signed distance (n,) and gradient (n, 3) at `points` (n, 3)."""
-        g = (np.asarray(points, dtype=np.float64) - self.origin) / self.voxel_size
-        top = np.array(self.sdf.shape, dtype=np.float64) - 1.0
-        inner = np.clip(g, 0.0, top)
-        beyond = (g - inner) * self.voxel_size
-        coords = inner.T
+        coords, beyond = self._located(points)
         d = map_coordinates(self.sdf, coords, order=1, mode="nearest")
         grad = np.stack([map_coordinates(self.grad[k], coords, order=1, mode="nearest")
                          for k in range(3)], axis=1)
@@ -215,7 +224,20 @@ def _bone_points(x, parents, links, t):
     return a[:, None] + t[None, :, None] * (b - a)[:, None]
 
 
-def link_radii(positions, parents, volumes, *, observed=None):
+def _bone_depths(task, f):
+    """(L,) median depth of each link's bone inside frame `f`'s hull, clipped at 0."""
+    positions, parents, links, volumes = task
+    shape = _as_shape(volumes[f])
+    voxel_size = float(shape.voxel_size)
+    inside = distance_transform_edt(np.pad(np.asarray(shape.occupancy, dtype=bool), 1)) - 0.5
+    t = (np.arange(BONE_SAMPLES) + 0.5) / BONE_SAMPLES
+    pts = _bone_points(positions[f], parents, links, t).reshape(-1, 3)
+    coords = ((pts - np.asarray(shape.origin, dtype=np.float64)) / voxel_size + 1.0).T
+    d = voxel_size * map_coordinates(inside, coords, order=1, mode="constant", cval=0.0)
+    return np.median(np.maximum(d.reshape(len(links), -1), 0.0), axis=1)
+
+
+def link_radii(positions, parents, volumes, *, observed=None, workers=1):
     """Thickness (m) of each link: the median depth of its bone inside the hulls.
 
     Parameters
@@ -227,6 +249,8 @@ def link_radii(positions, parents, volumes, *, observed=None):
     observed : (F, J) bool, optional
         Frames whose own data show each joint's branch; the depth is taken
         over those when a link has :data:`MIN_RADIUS_FRAMES` of them.
+    workers : int
+        Processes reading frames at once (:func:`reebkin.kin.parallel.map_frames`).
 
     Returns
     -------
@@ -249,16 +273,9 @@ def link_radii(positions, parents, volumes, *, observed=None):
     positions = np.asarray(positions, dtype=np.float64)
     parents = np.asarray(parents, dtype=np.int64)
     links = np.flatnonzero(parents >= 0)
-    t = (np.arange(BONE_SAMPLES) + 0.5) / BONE_SAMPLES
-    depth = np.zeros((len(positions), len(links)))
-    for f in range(len(positions)):
-        shape = _as_shape(volumes[f])
-        occupancy, origin, voxel_size = shape.occupancy, shape.origin, shape.voxel_size
-        inside = distance_transform_edt(np.pad(np.asarray(occupancy, dtype=bool), 1)) - 0.5
-        pts = _bone_points(positions[f], parents, links, t).reshape(-1, 3)
-        coords = ((pts - np.asarray(origin, dtype=np.float64)) / float(voxel_size) + 1.0).T
-        d = float(voxel_size) * map_coordinates(inside, coords, order=1, mode="constant", cval=0.0)
-        depth[f] = np.median(np.maximum(d.reshape(len(links), -1), 0.0), axis=1)
+    task = (positions, parents, links, volumes)
+    depth = np.array(map_frames(_bone_depths, task, range(len(positions)), workers=workers))
+    depth = depth.reshape(len(positions), len(links))
     out = np.zeros(len(parents))
     for k, j in enumerate(links):
         use = np.ones(len(positions), dtype=bool)
@@ -279,6 +296,28 @@ def _right_jacobian(w):
     a = np.where(small, 0.5, (1.0 - np.cos(th)) / th ** 2)
     b = np.where(small, 1.0 / 6.0, (th - np.sin(th)) / th ** 3)
     return np.eye(3) - a[:, None, None] * k + b[:, None, None] * (k @ k)
+
+
+def _coverage(q, x, per_joint, parents, links, radii):
+    """Coverage residuals (k,) of hull points `q` and, with `per_joint`, their Jacobian (k, P)."""
+    pa, pb = x[parents[links]], x[links]
+    seg = pb - pa
+    rel = q[:, None] - pa[None]
+    s = np.clip(np.einsum("qlc,lc->ql", rel, seg)
+                / np.maximum(np.sum(seg * seg, axis=1), _TINY ** 2), 0.0, 1.0)
+    gap = rel - s[..., None] * seg[None]
+    dist = np.linalg.norm(gap, axis=2)
+    k = np.argmin(dist - radii[links][None], axis=1)
+    rows = np.arange(len(q))
+    rc = dist[rows, k] - radii[links][k]
+    on = rc > 0.0
+    if per_joint is None:
+        return np.where(on, rc, 0.0), None
+    u = gap[rows, k] / np.maximum(dist[rows, k], _TINY)[:, None]
+    sk = s[rows, k]
+    dq = -((1.0 - sk)[:, None, None] * per_joint[parents[links][k]]
+           + sk[:, None, None] * per_joint[links[k]])
+    return np.where(on, rc, 0.0), on[:, None] * np.einsum("qc,qcn->qn", u, dq)
 
 
 def _soft_l1(r, scale):
@@ -457,70 +496,67 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid
              "ends": w.ends, "prior": w.prior}
     cache = {}
 
-    def evaluate(params):
+    def evaluate(params, with_jac=True):
+        # least_squares asks for the residuals at every trial step and for the Jacobian only
+        # at the accepted ones: a trial pays for the distances alone.
         key = params.tobytes()
-        if key in cache:
-            return cache[key]
+        hit = cache.get(key)
+        if hit is not None and (hit[1] is not None or not with_jac):
+            return hit
         x, glob = art.joints(params)
-        per_joint = art.jacobian(params, x, glob).reshape(n_j, 3, -1)
+        per_joint = art.jacobian(params, x, glob).reshape(n_j, 3, -1) if with_jac else None
         res, jac = [], []
         a, b = x[sample_a], x[sample_b]
         pts = ta[:, None] * a + (1.0 - ta)[:, None] * b
-        dp = ta[:, None, None] * per_joint[sample_a] + (1.0 - ta)[:, None, None] * per_joint[sample_b]
+        if with_jac:
+            dp = ta[:, None, None] * per_joint[sample_a] + (1.0 - ta)[:, None, None] * per_joint[sample_b]
         if w.inside > 0:
             # Inside: bone samples pulled a share of their thickness into the hull.
-            d, grad = field(pts)
+            d, grad = field(pts) if with_jac else (field.distance(pts), None)
             r = d + depth
             on = r > 0.0
             res.append(scale["inside"] * np.where(on, r, 0.0))
-            jac.append(scale["inside"] * on[:, None] * np.einsum("sc,scn->sn", grad, dp))
+            if with_jac:
+                jac.append(scale["inside"] * on[:, None] * np.einsum("sc,scn->sn", grad, dp))
         if use_sil:
             # Silhouettes: each camera pulls a bone sample outside its silhouette back in.
-            d, grad = silhouettes(pts)
+            d, grad = silhouettes(pts) if with_jac else (silhouettes.distance(pts), None)
             r = d - SILHOUETTE_MARGIN_M
             on = r > 0.0
             res.append(scale["silhouette"] * np.where(on, r, 0.0).ravel())
-            jac.append(scale["silhouette"] * (on[..., None] * np.einsum(
-                "skc,scn->skn", grad, dp)).reshape(-1, art.size))
+            if with_jac:
+                jac.append(scale["silhouette"] * (on[..., None] * np.einsum(
+                    "skc,scn->skn", grad, dp)).reshape(-1, art.size))
         if len(q):
-            # Coverage: hull points farther from every bone than its thickness.
-            pa, pb = x[parents[links]], x[links]
-            seg = pb - pa
-            rel = q[:, None] - pa[None]
-            s = np.clip(np.einsum("qlc,lc->ql", rel, seg)
-                        / np.maximum(np.sum(seg * seg, axis=1), _TINY ** 2), 0.0, 1.0)
-            gap = rel - s[..., None] * seg[None]
-            dist = np.linalg.norm(gap, axis=2)
-            k = np.argmin(dist - radii[links][None], axis=1)
-            rows = np.arange(len(q))
-            rc = dist[rows, k] - radii[links][k]
-            on = rc > 0.0
-            u = gap[rows, k] / np.maximum(dist[rows, k], _TINY)[:, None]
-            sk = s[rows, k]
-            dq = -((1.0 - sk)[:, None, None] * per_joint[parents[links][k]]
-                   + sk[:, None, None] * per_joint[links[k]])
-            res.append(scale["coverage"] * np.where(on, rc, 0.0))
-            jac.append(scale["coverage"] * on[:, None] * np.einsum("qc,qcn->qn", u, dq))
+            r, j = _coverage(q, x, per_joint, parents, links, radii)
+            res.append(scale["coverage"] * r)
+            if with_jac:
+                jac.append(scale["coverage"] * j)
         # The robust loss is the data terms' only: the anchors below stay quadratic, so a
         # joint the data pull far still costs its full displacement.
         if res:
-            data, data_jac = np.concatenate(res), np.vstack(jac)
-            res, jac = [_soft_l1(data, LOSS_SCALE_M)], [_soft_l1_jacobian(data, data_jac, LOSS_SCALE_M)]
+            data = np.concatenate(res)
+            if with_jac:
+                jac = [_soft_l1_jacobian(data, np.vstack(jac), LOSS_SCALE_M)]
+            res = [_soft_l1(data, LOSS_SCALE_M)]
         if len(ends) and w.ends > 0:
             res.append(scale["ends"] * (x[ends] - end_xyz).ravel())
-            jac.append(scale["ends"] * per_joint[ends].reshape(-1, art.size))
+            if with_jac:
+                jac.append(scale["ends"] * per_joint[ends].reshape(-1, art.size))
         res.append(scale["prior"] * (x - start).ravel())
-        jac.append(scale["prior"] * per_joint.reshape(-1, art.size))
+        if with_jac:
+            jac.append(scale["prior"] * per_joint.reshape(-1, art.size))
         cache.clear()
-        cache[key] = (np.concatenate(res), np.vstack(jac), x)
+        cache[key] = (np.concatenate(res), np.vstack(jac) if with_jac else None, x)
         return cache[key]
 
     from scipy.optimize import least_squares
 
-    fit = least_squares(lambda p: evaluate(p)[0], np.zeros(art.size), jac=lambda p: evaluate(p)[1],
+    fit = least_squares(lambda p: evaluate(p, False)[0], np.zeros(art.size),
+                        jac=lambda p: evaluate(p)[1],
                         method="trf", loss="linear",
                         max_nfev=MAX_EVALUATIONS, x_scale="jac", ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
-    return evaluate(fit.x)[2].copy()
+    return evaluate(fit.x, False)[2].copy()
 
 
 def _fit_one(task, f):
@@ -533,34 +569,6 @@ def _fit_one(task, f):
     targets = None if end_targets is None else end_targets[f]
     return fit_frame(positions[f], parents, lengths, field, radii, end_targets=targets,
                      rigid_pairs=pairs, weights=weights, silhouettes=views)
-
-
-_TASK = None
-
-
-def _one_blas_thread():
-    # A job's BLAS gets the job's threads; each worker already is one of them, and a worker
-    # with threads of its own would spin against the others.
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(limits=1)
-
-
-def _fit_forked(f):
-    return _fit_one(_TASK, f)
-
-
-def _fit_parallel(task, frames, workers):
-    """:func:`_fit_one` over `frames` in forked processes (the task is inherited, not pickled)."""
-    import multiprocessing
-
-    global _TASK
-    _TASK = task
-    try:
-        with multiprocessing.get_context("fork").Pool(workers, initializer=_one_blas_thread) as pool:
-            return pool.map(_fit_forked, frames, chunksize=1)
-    finally:
-        _TASK = None
 
 
 def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, observed=None,
@@ -611,7 +619,7 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
     if len(volumes) != len(positions):
         raise ValueError(f"{len(volumes)} volume(s) for {len(positions)} frame(s)")
     if radii is None:
-        radii = link_radii(positions, parents, volumes, observed=observed)
+        radii = link_radii(positions, parents, volumes, observed=observed, workers=workers)
     pairs = []
     for group in rigid_groups:
         group = list(group)
@@ -620,9 +628,5 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
                 d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
                 pairs.append((a, b, float(np.median(d))))
     task = (positions, parents, lengths, volumes, end_targets, radii, pairs, weights)
-    frames = range(len(positions))
-    if workers <= 1 or len(positions) < 2:
-        out = np.stack([_fit_one(task, f) for f in frames])
-    else:
-        out = np.stack(_fit_parallel(task, frames, workers))
+    out = np.stack(map_frames(_fit_one, task, range(len(positions)), workers=workers))
     return impose_lengths(out, parents, lengths), radii

@@ -13,7 +13,7 @@ respect to the point.
 import numpy as np
 from scipy.ndimage import map_coordinates
 
-from ..camera import project
+from ..camera import project_stacked
 from ..hull.silhouette import distance_to_silhouette
 
 __all__ = ["SilhouetteField"]
@@ -92,9 +92,42 @@ class SilhouetteField:
         self._t = np.array([c.t for c in self.cameras], dtype=np.float64).reshape(-1, 3)
         self._f = np.array([[c.K[0, 0], c.K[1, 1]] for c in self.cameras],
                            dtype=np.float64).reshape(-1, 2)
+        self._K = np.array([c.K for c in self.cameras], dtype=np.float64).reshape(-1, 3, 3)
+        self._dist = np.array([c.dist for c in self.cameras], dtype=np.float64).reshape(-1, 5)
 
     def __len__(self):
         return len(self.cameras)
+
+    def _located(self, points):
+        """Each camera's table coordinates of `points`: clipped (u, v), the offsets off the
+        table (off_u, off_v), the depth z (1 behind the camera) and whether it is ahead."""
+        uv, z = project_stacked(self._K, self._dist, self._R, self._t, points)  # (C, n, 2), (C, n)
+        ahead = z > 0
+        uv = np.where(ahead[..., None], uv, 0.0)
+        z = np.where(ahead, z, 1.0)
+        h, w = self._size[:, 0, None], self._size[:, 1, None]
+        u, v = uv[..., 0] - self._corner[:, 0, None], uv[..., 1] - self._corner[:, 1, None]
+        uc, vc = np.clip(u, 0, w - 1), np.clip(v, 0, h - 1)
+        return uc, vc, u - uc, v - vc, z, ahead
+
+    def _lookup(self, us, vs):
+        """Bilinear table values (C, m) at each camera's columns `us` and rows `vs` (C, m)."""
+        c = len(self.cameras)
+        k = np.broadcast_to(np.arange(c, dtype=np.float64)[:, None], us.shape)
+        vals = map_coordinates(self._tables, np.stack([k.ravel(), vs.ravel(), us.ravel()]),
+                               order=1, mode="nearest")
+        return vals.reshape(us.shape)
+
+    def distance(self, points):
+        """Distances (n, C) in metres at `points` (n, 3): :meth:`__call__`'s without the gradient."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        n, c = len(points), len(self.cameras)
+        if c == 0 or n == 0:
+            return np.zeros((n, c))
+        uc, vc, off_u, off_v, z, ahead = self._located(points)
+        d_px = self._lookup(uc, vc) + np.hypot(off_u, off_v)
+        return np.where(ahead, d_px * z / (0.5 * (self._f[:, 0, None] + self._f[:, 1, None])),
+                        0.0).T
 
     def __call__(self, points):
         """Distances (n, C) in metres and their gradients (n, C, 3) at `points` (n, 3).
@@ -106,22 +139,11 @@ class SilhouetteField:
         n, c = len(points), len(self.cameras)
         if c == 0 or n == 0:
             return np.zeros((n, c)), np.zeros((n, c, 3))
-        projected = [project(cam, points) for cam in self.cameras]
-        uv = np.stack([p[0] for p in projected])                          # (C, n, 2)
-        z = np.stack([p[1] for p in projected])                           # (C, n)
-        ahead = z > 0
-        uv = np.where(ahead[..., None], uv, 0.0)
-        z = np.where(ahead, z, 1.0)
-        h, w = self._size[:, 0, None], self._size[:, 1, None]
-        u, v = uv[..., 0] - self._corner[:, 0, None], uv[..., 1] - self._corner[:, 1, None]
-        uc, vc = np.clip(u, 0, w - 1), np.clip(v, 0, h - 1)
-        off_u, off_v = u - uc, v - vc
+        uc, vc, off_u, off_v, z, ahead = self._located(points)
         s = GRADIENT_STEP_PX
-        k = np.broadcast_to(np.arange(c, dtype=np.float64)[:, None], (c, n))
-        at = np.stack([np.tile(k, 5).ravel(),
-                       np.concatenate([vc, vc, vc, vc - s, vc + s], axis=1).ravel(),
-                       np.concatenate([uc, uc - s, uc + s, uc, uc], axis=1).ravel()])
-        vals = map_coordinates(self._tables, at, order=1, mode="nearest").reshape(c, 5, n)
+        vals = self._lookup(np.concatenate([uc, uc - s, uc + s, uc, uc], axis=1),
+                            np.concatenate([vc, vc, vc, vc - s, vc + s], axis=1))
+        vals = vals.reshape(c, 5, n)
         off = np.hypot(off_u, off_v)
         d_px = vals[:, 0] + off
         du = (vals[:, 2] - vals[:, 1]) / (2 * s)

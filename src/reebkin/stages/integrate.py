@@ -49,8 +49,8 @@ def add_arguments(parser):
                              "them); read only with integrate.chain_pose_fit 'volume'")
     parser.add_argument("--frames", type=parse_frames, required=True, help="all frames, e.g. 0-79")
     parser.add_argument("--workers", type=int, default=1,
-                        help="processes for the per-frame volume fit (the job's threads; the "
-                             "result does not depend on it)")
+                        help="processes for the per-frame fits, onto the branches and into the "
+                             "volume (the job's threads; the result does not depend on it)")
     parser.add_argument("--fps", type=float, default=None,
                         help="frame rate written to the BVH (default: the studio manifest's fps)")
     add_studio_arguments(parser, required=False)
