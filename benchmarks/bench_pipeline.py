@@ -14,6 +14,12 @@ split into:
 * **in-stage**: the rest of the job's CPU time, the stage's own work;
 * **Snakemake**: the run's CPU time less the jobs' (DAG, scheduling, benchmarks).
 
+The issue's target is the run "from silhouettes to tables": the span from the
+first job's start to the last job's end, read off the time stamps of
+Snakemake's log (:func:`jobs_span`), is printed beside the whole wall time,
+whose difference is Snakemake's own start-up (its imports, which load every
+installed executor plugin, the Snakefile and the DAG).
+
 CPU time is the fair figure on a shared machine (other processes stretch wall
 time, not CPU time); the wall times of the run come from its benchmark files.
 
@@ -28,6 +34,7 @@ Writes ``benchmarks/out/bench_pipeline.csv`` (one row per stage and a total).
 
 import argparse
 import csv
+import datetime
 import io
 import json
 import logging
@@ -56,6 +63,8 @@ _STEPS = re.compile(r"(\d+) of (\d+) steps \(100%\) done")
 # The stages that run per frame (the rest run per interval, per method or once).
 PER_FRAME = ("silhouettes", "hull", "mesh", "reeb")
 _SHELL = re.compile(r"^Shell command: (.*)$", re.M)
+# The time stamp Snakemake prints before each job's start and end, e.g. "[Tue Dec 22 10:08:12 2026]".
+_STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$", re.M)
 # The evaluation phase: baselines, evaluation, figures and pictures (and the tables after them).
 EVAL_RULES = ("baseline", "baseline_budget", "evaluate", "figures", "picture", "segments")
 
@@ -67,6 +76,18 @@ def make_scratch(dataset, *, name="walk"):
     (scratch / "resources" / "datasets").mkdir(parents=True)
     (scratch / "resources" / "datasets" / name).symlink_to(Path(dataset).resolve())
     return scratch
+
+
+def jobs_span(log_path):
+    """Wall s from the first job's start to the last job's end, from a Snakemake log's stamps.
+
+    This is the run "from silhouettes to tables": it leaves out Snakemake's own
+    start-up (imports, parsing, the DAG) before the first job. The stamps have
+    a resolution of 1 s.
+    """
+    stamps = [datetime.datetime.strptime(" ".join(m.split()), "%a %b %d %H:%M:%S %Y")
+              for m in _STAMP.findall(Path(log_path).read_text())]
+    return (stamps[-1] - stamps[0]).total_seconds() if stamps else float("nan")
 
 
 def run_snakemake(scratch, *, cores, extra=(), log_name="snakemake.log"):
@@ -152,13 +173,15 @@ def analyse(jobs, walls, startup):
 
 
 def eval_phase(scratch, *, cores, repeats):
-    """Wall s of each re-run of the evaluation phase (:data:`EVAL_RULES` forced) and its job count."""
-    walls, jobs = [], 0
+    """Wall s and jobs' span (:func:`jobs_span`) of each re-run of the evaluation phase
+    (:data:`EVAL_RULES` forced), and its job count."""
+    walls, spans, jobs = [], [], 0
     for i in range(repeats):
         wall, _, jobs = run_snakemake(scratch, cores=cores, extra=["--forcerun", *EVAL_RULES],
                                       log_name=f"snakemake_eval_{i}.log")
         walls.append(wall)
-    return walls, jobs
+        spans.append(jobs_span(scratch / f"snakemake_eval_{i}.log"))
+    return walls, spans, jobs
 
 
 def markdown(rows, run, qualify):
@@ -171,6 +194,9 @@ def markdown(rows, run, qualify):
                   f"{100 * (1 - r['in_stage_cpu_s'] / r['cpu_s']):.0f} % | {r['max_rss_mb']:.0f} |\n")
     t = rows[-1]
     outside = (t["startup_cpu_s"] + run["dry_cpu_s"]) / (t["cpu_s"] + run["dry_cpu_s"])
+    out.write(f"\nSilhouettes to tables (the first job's start to the last one's end): **{run['span_s']:.0f} s** "
+              f"with --cores {run['cores']}; Snakemake's start-up before its first job: "
+              f"{run['wall_s'] - run['span_s']:.0f} s wall.\n")
     out.write(f"\nEnd to end: **{run['wall_s']:.1f} s** wall with --cores {run['cores']} "
               f"(load average {run['load'][0]:.1f} before, {run['load'][1]:.1f} after), {run['jobs']} jobs, "
               f"{run['cpu_s']:.1f} CPU s for Snakemake and all its jobs (so at least "
@@ -211,6 +237,7 @@ def main():
     load0 = os.getloadavg()[0]
     wall, cpu, n_jobs = run_snakemake(scratch, cores=args.cores, extra=args.snakemake_args.split())
     run = {"wall_s": wall, "cpu_s": cpu, "jobs": n_jobs, "cores": args.cores, "load": (load0, os.getloadavg()[0]),
+           "span_s": jobs_span(scratch / "snakemake.log"),
            "frames": len(json.loads((Path(args.dataset) / "dataset.json").read_text())["frames"])}
     run["dry_cpu_s"] = run_snakemake(scratch, cores=args.cores, extra=["--dry-run", *args.snakemake_args.split()],
                                      log_name="snakemake_dry.log")[1]
@@ -225,16 +252,18 @@ def main():
     rows = analyse(jobs, walls, startup)
     print(markdown(rows, run, qualify))
     if args.eval_repeats > 0:
-        eval_walls, eval_jobs = eval_phase(scratch, cores=args.cores, repeats=args.eval_repeats)
+        eval_walls, eval_spans, eval_jobs = eval_phase(scratch, cores=args.cores, repeats=args.eval_repeats)
         print(f"Evaluation phase alone ({', '.join(EVAL_RULES)} forced, {eval_jobs} jobs, "
-              f"--cores {args.cores}): median **{statistics.median(eval_walls):.1f} s** wall over "
+              f"--cores {args.cores}): median **{statistics.median(eval_spans):.0f} s** from its first "
+              f"job to its last, {statistics.median(eval_walls):.1f} s wall with Snakemake's start-up, over "
               f"{len(eval_walls)} runs ({', '.join(f'{w:.1f}' for w in eval_walls)} s; load average "
               f"{os.getloadavg()[0]:.1f} after).")
     if args.keep:
         print(f"Scratch directory kept: {scratch}")
     else:
         shutil.rmtree(scratch)
-    totals = {"total_wall_s": round(wall, 3), "total_cpu_s": round(cpu, 3), "cores": args.cores}
+    totals = {"total_wall_s": round(wall, 3), "jobs_span_s": run["span_s"], "total_cpu_s": round(cpu, 3),
+              "cores": args.cores}
     OUT.parent.mkdir(exist_ok=True)
     write_csv(OUT.with_name(f"bench_pipeline{args.tag}.csv"), [{**r, **totals} for r in rows],
               list(rows[0]) + list(totals))
