@@ -106,6 +106,23 @@ def test_points_behind_a_camera_and_off_the_image(studio):
     assert np.isfinite(d[0, 0]) and d[0, 0] > 1.0
 
 
+def test_tables_windowed_on_the_points_give_the_whole_images_distances(studio):
+    # Inside, just outside, far outside, off the image, behind a camera, absent: all as before.
+    cams, masks = studio
+    eye = -cams[0].R.T @ cams[0].t
+    pts = np.array([SPHERE_CENTRE, _at([1, 0, 0], SPHERE_RADIUS + 0.03), _at([0, 1, 1], 1.5),
+                    SPHERE_CENTRE + 5.0 * np.cross(SPHERE_CENTRE - eye, [0, 1, 0]),
+                    eye + (eye - SPHERE_CENTRE), [np.nan, 0.0, 0.0]])
+    before = pts.copy()
+    whole = SilhouetteDistance(cams, masks).distance_m(pts)
+    windowed = SilhouetteDistance(cams, masks, points=pts)
+    np.testing.assert_array_equal(windowed.distance_m(pts), whole)
+    np.testing.assert_array_equal(pts, before)
+    # A point it was not told of, beyond the windows: an upper bound of its distance.
+    other = _at([0, -1, 0.3], 1.2)[None]
+    assert np.all(windowed.distance_m(other) >= SilhouetteDistance(cams, masks).distance_m(other) - 1e-12)
+
+
 def test_absent_joints_are_not_inside_and_have_no_distance(studio):
     cams, masks = studio
     joints = np.array([[SPHERE_CENTRE, [np.nan] * 3]])

@@ -294,3 +294,23 @@ def test_distance_window_equals_the_whole_images_table_there(margin):
     assert (h, w) == (min(18 + margin, 29) - corner[0] + 1, min(30 + margin, 49) - corner[1] + 1)
     # Exact Euclidean distances in both, to float32 rounding.
     np.testing.assert_allclose(window, whole[corner[0]:corner[0] + h, corner[1]:corner[1] + w], rtol=1e-6)
+
+
+@pytest.mark.parametrize("cover, margin", [([[2, 45]], None), ([[29, 0], [0, 49]], None),
+                                           ([[25, 20]], 2), ([], None)])
+def test_distance_window_holds_the_cells_to_cover(cover, margin):
+    from types import SimpleNamespace
+
+    from reebkin.hull.silhouette import distance_to_silhouette
+    cam = SimpleNamespace(id="c", width=50, height=30)
+    mask = np.zeros((30, 50), np.uint8)
+    mask[10:14, 20:31] = 255
+    whole, _ = distance_to_silhouette(cam, mask)
+    window, corner = distance_to_silhouette(cam, mask, margin=margin, cover=np.array(cover))
+    cells = np.array(cover + [[10, 20], [13, 30]])
+    grow = margin or 0
+    assert corner.tolist() == np.maximum(cells.min(axis=0) - grow, 0).tolist()
+    assert (np.array(window.shape) + corner - 1).tolist() == \
+        np.minimum(cells.max(axis=0) + grow, [29, 49]).tolist()
+    h, w = window.shape
+    np.testing.assert_allclose(window, whole[corner[0]:corner[0] + h, corner[1]:corner[1] + w], rtol=1e-6)

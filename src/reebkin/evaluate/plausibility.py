@@ -62,6 +62,15 @@ def _lookup(table, rows, cols):
     return table[rc.astype(np.int64), cc.astype(np.int64)] + off
 
 
+def _cells(camera, points):
+    """(k, 2) image (row, column) cells at which the points ahead of `camera` are looked up."""
+    uv, z = project(camera, points)
+    ahead = z > 0
+    rows = np.clip(np.rint(uv[ahead, 1]), 0, camera.height - 1)
+    cols = np.clip(np.rint(uv[ahead, 0]), 0, camera.width - 1)
+    return np.stack([rows, cols], axis=1).astype(np.int64)
+
+
 class SilhouetteDistance:
     """Distance from points to the silhouettes of one frame, camera by camera.
 
@@ -75,6 +84,12 @@ class SilhouetteDistance:
         One per camera, same order; non-zero pixels are the person (the hull
         stage's convention). None: the camera has no silhouette this frame
         and constrains nothing.
+    points : (n, 3) float64, optional
+        Every point that will be looked up (e.g. the joints of all methods):
+        each table then covers only the window that holds the silhouette and
+        these points, a fraction of the image, with the same distances at
+        them. Another point beyond the window reads its edge plus the way
+        there, an upper bound (as off the image). None: whole images.
 
     Notes
     -----
@@ -94,19 +109,27 @@ class SilhouetteDistance:
     [[0.0], [0.3]]
     """
 
-    def __init__(self, cameras, masks):
+    def __init__(self, cameras, masks, *, points=None):
         cameras, masks = list(cameras), list(masks)
         if len(cameras) != len(masks):
             raise ValueError(f"{len(cameras)} cameras but {len(masks)} masks")
+        if points is not None:
+            points = _points(points)
+            points = points[np.isfinite(points).all(axis=1)]
         self.cameras = tuple(cameras)
-        self._tables = []
+        self._tables, self._corners = [], []
         for cam, mask in zip(cameras, masks):
+            corner = np.zeros(2, dtype=np.int64)
             if mask is None:
-                self._tables.append(None)
-                continue
-            table, _ = distance_to_silhouette(cam, mask)
-            # No silhouette pixel anywhere: every point is infinitely far from one.
-            self._tables.append(np.full((cam.height, cam.width), np.inf, np.float32) if table is None else table)
+                table = None
+            else:
+                cover = None if points is None else _cells(cam, points)
+                table, corner = distance_to_silhouette(cam, mask, cover=cover)
+                if table is None:
+                    # No silhouette pixel anywhere: every point is infinitely far from one.
+                    table = np.full((cam.height, cam.width), np.inf, np.float32)
+            self._tables.append(table)
+            self._corners.append(corner)
 
     def distance_m(self, points):
         """Distance of each point from each camera's silhouette, metres at the point's depth.
@@ -128,14 +151,14 @@ class SilhouetteDistance:
         finite = np.isfinite(points).all(axis=1)
         if not finite.any():
             return out
-        for k, (cam, table) in enumerate(zip(self.cameras, self._tables)):
+        for k, (cam, table, (row, col)) in enumerate(zip(self.cameras, self._tables, self._corners)):
             if table is None:
                 continue
             uv, z = project(cam, points[finite])
             ahead = z > 0
             d = np.full(len(z), np.inf)
             focal = 0.5 * (cam.K[0, 0] + cam.K[1, 1])
-            d[ahead] = _lookup(table, uv[ahead, 1], uv[ahead, 0]) * z[ahead] / focal
+            d[ahead] = _lookup(table, uv[ahead, 1] - row, uv[ahead, 0] - col) * z[ahead] / focal
             out[finite, k] = d
         return out
 

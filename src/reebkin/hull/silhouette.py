@@ -309,7 +309,7 @@ def read_camera_frames(dataset, camera, frames):
     yield from read(studio, camera, frames)
 
 
-def distance_to_silhouette(camera, mask, *, margin=None):
+def distance_to_silhouette(camera, mask, *, margin=None, cover=None):
     """Each pixel's distance (pixels) to the nearest silhouette pixel of one camera's mask.
 
     Parameters
@@ -322,7 +322,10 @@ def distance_to_silhouette(camera, mask, *, margin=None):
         Only the window of the silhouette's bounding box grown by `margin`
         pixels (clipped to the image): the distances there are exact, since
         the window holds every silhouette pixel, and cost a fraction of the
-        whole image's. None: the whole image.
+        whole image's. None: the whole image (unless `cover` is given).
+    cover : (k, 2) int64, optional
+        Image (row, column) cells the window must hold besides the
+        silhouette (those to be looked up); its margin is then `margin` or 0.
 
     Returns
     -------
@@ -345,6 +348,8 @@ def distance_to_silhouette(camera, mask, *, margin=None):
     ([[0.0, 1.0, 2.0, 3.0]], [0, 0])
     >>> distance_to_silhouette(cam, np.array([[0, 0, 1, 0]]), margin=1)[0].tolist()
     [[1.0, 0.0, 1.0]]
+    >>> distance_to_silhouette(cam, np.array([[0, 1, 0, 0]]), cover=np.array([[0, 3]]))[0].tolist()
+    [[0.0, 1.0, 2.0]]
     >>> distance_to_silhouette(cam, np.zeros((1, 4)))[0] is None
     True
     """
@@ -357,9 +362,14 @@ def distance_to_silhouette(camera, mask, *, margin=None):
     background = (mask == 0).view(np.uint8)
     if background.all():
         return None, corner
-    if margin is not None:
+    if margin is not None or cover is not None:
         rows = np.flatnonzero(~background.all(axis=1))
         cols = np.flatnonzero(~background.all(axis=0))
-        corner = np.array([max(rows[0] - margin, 0), max(cols[0] - margin, 0)], dtype=np.int64)
-        background = background[corner[0]:rows[-1] + margin + 1, corner[1]:cols[-1] + margin + 1]
+        lo, hi = np.array([rows[0], cols[0]]), np.array([rows[-1], cols[-1]])
+        if cover is not None and len(cover):
+            cover = np.asarray(cover, dtype=np.int64).reshape(-1, 2)
+            lo, hi = np.minimum(lo, cover.min(axis=0)), np.maximum(hi, cover.max(axis=0))
+        grow = margin or 0
+        corner = np.maximum(lo - grow, 0).astype(np.int64)
+        background = background[corner[0]:hi[0] + grow + 1, corner[1]:hi[1] + grow + 1]
     return cv2.distanceTransform(background, cv2.DIST_L2, cv2.DIST_MASK_PRECISE), corner

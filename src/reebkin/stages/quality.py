@@ -185,10 +185,12 @@ def run(args):
         # judges nothing there either: its mask is wrong (criteria of the data the result used).
         dropped_views += sum(c.id in h.dropped for c in cameras)
         masks = [None if c.id in h.dropped else m for c, m in zip(cameras, masks)]
-        silhouettes = SilhouetteDistance(cameras, masks) if cameras else None
+        worlds = [joints_to_world(positions[k], studio) for _, positions, *_rest in loaded]
+        # The tables need only cover the silhouette and the joints judged against it.
+        silhouettes = SilhouetteDistance(cameras, masks, points=np.concatenate(worlds)) \
+            if cameras else None
         hull = HullDistance(h.occupancy, h.origin, h.voxel_size)
-        for m, (_, positions, parents, *_rest) in enumerate(loaded):
-            world = joints_to_world(positions[k], studio)
+        for m, (world, (_, _, parents, *_rest)) in enumerate(zip(worlds, loaded)):
             if silhouettes is None:
                 # A studio without cameras (volumes or meshes): no silhouette to judge against.
                 worst[m].append(np.full(len(world), np.nan))
