@@ -28,7 +28,6 @@ from scipy.spatial.distance import cdist
 from reebkin.kin.cluster import ClusterParams, piecewise_structure
 from reebkin.kin.deform import DeformParams, fit_interval
 from reebkin.kin.integrate import IntegrateParams, integrate_structures
-from reebkin.mesh import read_ply
 from reebkin.kin.select import load_intervals
 from reebkin.reeb.graph import load_reeb_graph
 from reebkin.reeb.similarity import SimilarityParams
@@ -101,11 +100,6 @@ VARIANTS = {
                             "chain_refine": True, "chain_symmetric": True,
                             "chain_arm_split": True, "chain_missing_arm": "interpolate",
                             "chain_spine_joints": 3, "chain_head": "narrowing"}),
-    # Hanging arms the graphs lose found on the surface.
-    "surface_arms": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
-                              "chain_refine": True, "chain_symmetric": True,
-                              "chain_arm_split": True, "chain_missing_arm": "surface",
-                              "chain_spine_joints": 3, "chain_head": "narrowing"}),
     # The shipped run (config/config.yaml): every default, a branch's end node weighing as one
     # branch point.
     "default_run": ({}, {}, {}),
@@ -159,16 +153,12 @@ def _run(variant, graphs, intervals, levels, frames, gt, sim, mesh_dir, files=No
         level = ip.chain_level
     own = [(lv.centroid, lv.edges, lv.area) for lv in
            (graphs[int(f)].levels[min(level, len(graphs[int(f)].levels) - 1)] for f in frames)]
-    surfaces = None
-    if ip.chain_missing_arm == "surface":
-        surfaces = [read_ply(mesh_dir / f"{int(f):06d}.mesh.ply")[0] for f in frames]
     volumes = (_Hulls(mesh_dir.parent.parent / "hull" / mesh_dir.name, frames)
                if ip.chain_pose_fit == "volume" else None)
-    ks = integrate_structures(structures, fits, frames, params=ip, graphs=own, surfaces=surfaces,
-                              volumes=volumes)
+    ks = integrate_structures(structures, fits, frames, params=ip, graphs=own, volumes=volumes)
     # Method 'chains' has constant lengths by construction (constant_lengths is unused there).
     loose = ks if ip.method == "chains" else integrate_structures(
-        structures, fits, frames, graphs=own, surfaces=surfaces,
+        structures, fits, frames, graphs=own,
         params=dataclasses.replace(ip, constant_lengths=False))
     seconds = time.perf_counter() - t0
     mm = 1000.0 * ks.positions

@@ -14,7 +14,6 @@ from reebkin.kin.integrate import KinematicStructure, fk_deviation
 sys.path.insert(0, str(Path(__file__).parent))
 
 from _limbs import FIVE, sliding_nodes, star_graph  # noqa: E402
-from _surfaces import box_points, cylinder_points  # noqa: E402
 
 
 def _walker(n_frames=15, *, hip=(0.0, 0.9, 0.1), thigh=0.42, shin=0.4, foot=0.12):
@@ -367,7 +366,7 @@ def test_arm_split_outside_range_takes_anthropometric_ratio(monkeypatch):
     assert any("outside" in n for n in cs.notes)
 
 
-@pytest.mark.parametrize("bad", ["nope", ""])
+@pytest.mark.parametrize("bad", ["nope", "", "surface"])
 def test_chain_structure_rejects_bad_missing_arm(bad):
     graphs, targets, facing, _ = _walker()
     with pytest.raises(ValueError, match="missing_arm"):
@@ -493,68 +492,6 @@ def test_refine_leaves_out_the_trunk_of_a_frame_without_its_arms():
         err = np.linalg.norm(cs.positions[6:10, cs.names.index(name)] - want, axis=1)
         # Fitted to the shifted trunk points they would sit ~0.09 m aside.
         assert np.max(err) < 0.03
-
-
-def _surface_of(truth_frame):
-    """Surface points of a box torso and cylinder arms (radius 0.04) about the true arm joints."""
-    parts = [box_points((-0.1, 0.75, -0.12), (0.1, 1.42, 0.12))]
-    for side in ("left", "right"):
-        sh, elbow, wrist = truth_frame[f"{side}_arm"]
-        parts += [cylinder_points(sh, elbow, 0.04), cylinder_points(elbow, wrist, 0.04)]
-    return np.vstack(parts)
-
-
-def _lose_left_arm(graphs, targets, frames):
-    glued = list(graphs)
-    for f in frames:
-        nodes, edges, areas = graphs[f]
-        hand = int(np.argmin(np.linalg.norm(nodes - targets[f, 1], axis=1)))
-        glued[f] = (nodes, np.vstack([edges, [[hand, 0]]]), areas)
-    return glued
-
-
-def test_missing_hanging_arm_found_on_the_surface():
-    """Frames 5-8 lose the left arm, which swings back and forth beside the torso: 'surface'
-    follows it down the body's side, where interpolating frames 4 and 9 misses the swing."""
-    graphs, targets, facing, truth = _bender(bend=0.0)
-    lost = (5, 6, 7, 8)
-    glued = _lose_left_arm(graphs, targets, lost)
-    surfaces = [_surface_of(t) for t in truth]
-    kw = dict(fallback=[g[:2] for g in graphs], refine=True, missing_arm="surface")
-    cs = chain_structure(glued, targets, facing, surfaces=surfaces, **kw)
-    interp = chain_structure(glued, targets, facing, **{**kw, "missing_arm": "interpolate"})
-    for name, k in (("left_elbow", 1), ("left_arm_end", 2)):
-        err = _joint_error(cs, truth, name, "left_arm", k)[list(lost)]
-        was = _joint_error(interp, truth, name, "left_arm", k)[list(lost)]
-        assert np.max(err) < 0.04 and np.max(was) > 0.1
-    assert "left_arm: 4 of 4 frame(s) without it traced on the surface" in cs.notes
-    # Frames that show both arms are fitted as before.
-    shown = [f for f in range(len(graphs)) if f not in lost and abs(f - 6.5) > 4]
-    np.testing.assert_allclose(cs.positions[shown], interp.positions[shown], atol=1e-9)
-
-
-def test_missing_arm_held_out_is_interpolated_not_traced():
-    """An arm held out sideways in the frames around the gap does not hang: 'surface' gives
-    the same joints as 'interpolate'."""
-    graphs, targets, facing, truth = _bender(bend=0.0, arms_out=True)
-    glued = _lose_left_arm(graphs, targets, (6, 7))
-    surfaces = [_surface_of(t) for t in truth]
-    kw = dict(fallback=[g[:2] for g in graphs], refine=True)
-    cs = chain_structure(glued, targets, facing, surfaces=surfaces, missing_arm="surface", **kw)
-    interp = chain_structure(glued, targets, facing, missing_arm="interpolate", **kw)
-    np.testing.assert_array_equal(cs.positions, interp.positions)
-    assert "left_arm: 0 of 2 frame(s) without it traced on the surface" in cs.notes
-
-
-@pytest.mark.parametrize("surfaces,refine", [(None, True), ([np.zeros((0, 3))], True),
-                                              ("all", False)])
-def test_surface_missing_arm_needs_surfaces_and_refine(surfaces, refine):
-    graphs, targets, facing, _ = _bender()
-    if surfaces == "all":
-        surfaces = [np.zeros((0, 3))] * len(graphs)
-    with pytest.raises(ValueError, match="surface"):
-        chain_structure(graphs, targets, facing, refine=refine, missing_arm="surface",
-                        surfaces=surfaces)
 
 
 def test_five_ended_frame_labelled_after_its_neighbours_when_the_model_drifts():

@@ -237,26 +237,6 @@ def test_integrate_chains_split_trunk_and_hand_link(trunk, wrist):
                              params=dataclasses.replace(BARE_CHAINS, chain_trunk="bent"))
 
 
-def test_integrate_chains_surface_arms_need_meshes_and_refine():
-    frames, positions, edges, _ = walker(n_frames=30)
-    fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
-    graphs = [(positions[f], edges) for f in range(len(frames))]
-    surface = dataclasses.replace(BARE_CHAINS, chain_smooth=5, chain_refine=True,
-                                  chain_missing_arm="surface")
-    with pytest.raises(ReebkinError, match="--meshes"):
-        integrate_structures(structures, fits, frames, graphs=graphs, params=surface)
-    surfaces = [positions[f] for f in range(len(frames))]
-    with pytest.raises(ReebkinError, match="chain_refine"):
-        integrate_structures(structures, fits, frames, graphs=graphs, surfaces=surfaces,
-                             params=dataclasses.replace(surface, chain_refine=False))
-    # Every frame shows both arms: the surfaces are not needed, the joints are interpolate's.
-    k = integrate_structures(structures, fits, frames, graphs=graphs, surfaces=surfaces,
-                             params=surface)
-    ref = integrate_structures(structures, fits, frames, graphs=graphs, params=dataclasses.replace(
-        surface, chain_missing_arm="interpolate"))
-    np.testing.assert_array_equal(k.positions, ref.positions)
-
-
 def test_integrate_chains_end_weight_reaches_the_fit():
     frames, positions, edges, _ = walker(n_frames=30)
     fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])

@@ -102,14 +102,13 @@ rule integrate:
     params:
         frames=get_all_frames,
         graphs=get_frame_pattern("reeb", "reeb", "json"),
-        meshes=get_frame_pattern("mesh", "mesh", "ply"),
         hulls=get_frame_pattern("hull", "hull", "npz"),
         silhouettes=get_silhouettes_pattern_args,
         fps=get_fps,
         studio=get_studio_args,
         cfg=get_cli_params("integrate"),
     shell:
-        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --meshes {params.meshes:q} --hulls {params.hulls:q} {params.silhouettes} --frames {params.frames} --workers {threads} --fps {params.fps} {params.studio} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
+        "reebkin integrate --kin {input.kin:q} --fits {input.fits:q} --graphs {params.graphs:q} --hulls {params.hulls:q} {params.silhouettes} --frames {params.frames} --workers {threads} --fps {params.fps} {params.studio} --params {params.cfg:q} --structure {output.structure:q} --joints {output.joints:q} --bvh {output.bvh:q} 2> {log:q}"
 
 
 rule segments:

@@ -775,13 +775,10 @@ properties:
         enum:
         - model
         - interpolate
-        - surface
         description: 'Method ''chains'': an arm a frame''s own Reeb graph does not show (touching the
           torso) is read off the deformed model (''model'') or interpolated in time from the frames that
-          show it (''interpolate''); ''surface'' (needs chain_refine): interpolated, then, where it hangs
-          in the nearest frames that show it, fitted to its centre line traced down the side of the frame''s
-          surface mesh.'
-        default: surface
+          show it (''interpolate''); chain_pose_fit ''volume'' then places it inside the body.'
+        default: model
       chain_spine_joints:
         type: integer
         minimum: 1

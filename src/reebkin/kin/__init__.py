@@ -30,8 +30,7 @@ model's drift; ``polyline``: corners and fixed-length steps along a branch;
 ``linklengths``: constant link lengths; ``narrowing``: wrist and head joints;
 ``ik``: two-link inverse kinematics; ``tracks``: smoothing and gaps over the
 frames; ``chainrefine``: every frame fitted together; ``refine``: one frame's
-joints fitted to its branches; ``sidearm``: an arm lying on the torso traced
-down the side of the surface; ``shapefit``: a frame's joints fitted into its
+joints fitted to its branches; ``shapefit``: a frame's joints fitted into its
 own visual hull; ``silhouettefield``: distance from a frame's silhouettes.
 """
 
@@ -70,6 +69,5 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
     "narrowing": ["wrist_arc"],
     "refine": ["RefineWeights", "refine_frame"],
     "articulation": ["impose_lengths"],
-    "sidearm": ["is_hanging", "side_arm"],
     "shapefit": ["ShapeFitWeights", "VolumeField", "fit_frame", "fit_volumes", "link_radii"],
 })

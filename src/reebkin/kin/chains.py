@@ -58,7 +58,7 @@ log = logging.getLogger(__name__)
 
 _PLACEMENTS = ("compass", "ik")
 _WRISTS = ("none", "area", "fraction")
-_MISSING_ARMS = ("model", "interpolate", "surface")
+_MISSING_ARMS = ("model", "interpolate")
 _PARTS = ("trunk",) + FIVE
 # Below this length (m) a vector has no direction.
 _TINY = 1e-9
@@ -100,7 +100,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
                     trunk="rigid", wrist="none", refine=False, symmetric=False,
                     arm_split=False, missing_arm="model", spine_joints=1, head="none",
-                    surfaces=None, end_weight=RefineWeights.ends, workers=1):
+                    end_weight=RefineWeights.ends, workers=1):
     """The compact constant-length structure over all frames.
 
     Parameters
@@ -152,15 +152,10 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         :data:`ARM_RATIO_RANGE` (a bend seldom seen, or a misplaced
         shoulder) is split at the anthropometric :data:`ARM_RATIO` of its
         length.
-    missing_arm : {"model", "interpolate", "surface"}
+    missing_arm : {"model", "interpolate"}
         An arm the frame's own graph does not show (touching the torso):
         read off the deformed model (`fallback`), or its joints interpolated
-        in time from the frames that show it; ``"surface"``: interpolated,
-        then, where the nearest frames that show it have it hanging
-        (:func:`reebkin.kin.sidearm.is_hanging`), fitted to its centre line
-        traced down the side of the frame's surface
-        (:func:`reebkin.kin.sidearm.side_arm`); needs `surfaces` and
-        `refine`.
+        in time from the frames that show it.
     spine_joints : {1, 2, 3}
         Trunk joints between the pelvis and the neck (:data:`SPINE_NAMES`):
         ``chest`` at the middle of the trunk path (arc length), ``spine`` a
@@ -179,8 +174,6 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         and the shapes of the pelvis (hips, chest) and thorax (neck,
         shoulders), then smooth them in time (`smooth_window`) and restore
         the exact lengths.
-    surfaces : sequence of (n_f, 3) float64, optional
-        Per frame the body's surface vertices, for ``missing_arm="surface"``.
     end_weight : float
         With `refine`: the weight of a branch's end node against one branch
         point (:attr:`reebkin.kin.refine.RefineWeights.ends`).
@@ -205,10 +198,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     end. Each branch of each frame comes from the frame's own graph when its end
     node is found there (:func:`frame_branches`), else from the deformed
     model (Sec 2.4: the model keeps the five branches through osculations),
-    else it is interpolated in time from the frames that have it; with
-    ``missing_arm="surface"`` a lost arm that hangs where it is last and next
-    seen is traced on the frame's surface instead, once the frame's first
-    fit has placed its shoulders (Sec 2.4's osculation, read off the hull).
+    else it is interpolated in time from the frames that have it.
     Trunk frame per frame: origin halfway between the pelvis node (where the
     legs meet the path to the head) and the neck node (where the arms meet
     it), up along them, forward from `facing`; in a frame that lost an arm on
@@ -242,7 +232,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     n_links, end_targets, facing = _checked(
         graphs, end_targets, facing, fallback=fallback, n_links=n_links, placement=placement,
         trunk=trunk, wrist=wrist, missing_arm=missing_arm, spine_joints=spine_joints, head=head,
-        refine=refine, surfaces=surfaces, end_weight=end_weight)
+        end_weight=end_weight)
     notes = []
     end_targets = _labelled_targets(graphs, end_targets, label_distance, notes)
     seen = _read_frames(graphs, end_targets, fallback, label_distance=label_distance,
@@ -269,14 +259,9 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     positions = np.stack(skeleton.tracks, axis=1)
     parents = np.array(skeleton.parents, dtype=np.int64)
     if refine:
-        positions, traced = refine_chains(positions, parents, names, branches, seen.polylines,
-                                          seen.have, smooth_window, SPINE_NAMES[spine_joints],
-                                          surfaces=surfaces if missing_arm == "surface" else None,
-                                          weights=RefineWeights(ends=end_weight),
-                                          workers=workers)
-        for b, count in traced.items():
-            notes.append(f"{b}: {count} of {int((~seen.have[b]).sum())} frame(s) without it "
-                         "traced on the surface")
+        positions = refine_chains(positions, parents, names, branches, seen.polylines, seen.have,
+                                  smooth_window, SPINE_NAMES[spine_joints],
+                                  weights=RefineWeights(ends=end_weight), workers=workers)
     for note in notes:
         log.info("chains: %s", note)
     return ChainStructure(names=tuple(names), branches=tuple(branches), parents=parents,
@@ -285,7 +270,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
 
 
 def _checked(graphs, end_targets, facing, *, fallback, n_links, placement, trunk, wrist,
-             missing_arm, spine_joints, head, refine, surfaces, end_weight):
+             missing_arm, spine_joints, head, end_weight):
     """The options checked (ValueError naming the allowed values): n_links, targets, facing."""
     for option, value, allowed in (("placement", placement, _PLACEMENTS), ("trunk", trunk, TRUNKS),
                                    ("wrist", wrist, _WRISTS),
@@ -314,11 +299,6 @@ def _checked(graphs, end_targets, facing, *, fallback, n_links, placement, trunk
         raise ValueError(f"fallback has {len(fallback)} frames, not {n_frames}")
     if not end_weight >= 0:
         raise ValueError(f"end_weight must be >= 0, not {end_weight}")
-    if missing_arm == "surface" and (surfaces is None or len(surfaces) != n_frames
-                                     or not refine):
-        raise ValueError(f"missing_arm='surface' needs refine=True and the surfaces of all "
-                         f"{n_frames} frames, not "
-                         f"{'none' if surfaces is None else len(surfaces)}")
     return n_links, end_targets, facing
 
 

@@ -133,8 +133,8 @@ def choose_branches(structures):
     return chosen
 
 
-def integrate_structures(structures, fits, frames, *, params=None, graphs=None, surfaces=None,
-                         volumes=None, workers=1):
+def integrate_structures(structures, fits, frames, *, params=None, graphs=None, volumes=None,
+                         workers=1):
     """One kinematic structure over all frames from the piecewise ones.
 
     Parameters
@@ -149,9 +149,6 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
     graphs : sequence of (nodes (m_f, 3), edges (e_f, 2)[, areas (m_f,)]) arrays, optional
         Each frame's own Reeb graph at the fitted level, for ``params.snap``
         and method 'chains' (the area shares for ``chain_wrist='area'``).
-    surfaces : sequence of (n_f, 3) float64, optional
-        Each frame's surface mesh vertices, for method 'chains' with
-        ``chain_missing_arm='surface'``.
     volumes : sequence of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size), optional
         Each frame's visual hull, for method 'chains' with
         ``chain_pose_fit='volume'`` (a lazy sequence is fine).
@@ -196,7 +193,7 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
                                "on this fit")
     frames = np.asarray(frames, dtype=np.int64).ravel()
     if params.method == "chains":
-        return _chains(structures, fits, frames, params, graphs, surfaces, volumes, workers)
+        return _chains(structures, fits, frames, params, graphs, volumes, workers)
     notes = []
     chosen = choose_branches(structures)
     if "trunk" not in chosen:
@@ -269,7 +266,7 @@ def integrate_structures(structures, fits, frames, *, params=None, graphs=None, 
                               positions=positions, chosen=dict(chosen), notes=tuple(notes))
 
 
-def _chains(structures, fits, frames, params, graphs, surfaces, volumes, workers):
+def _chains(structures, fits, frames, params, graphs, volumes, workers):
     """Method 'chains': the compact constant-length structure of :mod:`reebkin.kin.chains`."""
     if params.chain_pose_fit not in _POSE_FITS:
         raise ValueError(f"chain_pose_fit must be one of {_POSE_FITS}, not "
@@ -280,13 +277,6 @@ def _chains(structures, fits, frames, params, graphs, surfaces, volumes, workers
     if params.chain_pose_fit == "volume" and (volumes is None or len(volumes) != len(frames)):
         raise ReebkinError("integrate.chain_pose_fit 'volume' needs each frame's visual hull: "
                            "pass --hulls with the hull stage's pattern, or set it to 'none'")
-    if params.chain_missing_arm == "surface":
-        if surfaces is None or len(surfaces) != len(frames):
-            raise ReebkinError("integrate.chain_missing_arm 'surface' needs each frame's surface "
-                               "mesh: pass --meshes with the mesh stage's pattern")
-        if not params.chain_refine:
-            raise ReebkinError("integrate.chain_missing_arm 'surface' needs "
-                               "integrate.chain_refine: true; or use 'interpolate'")
     missing = [b for b in FIVE if not any(end_joint(b) in s.joint_names for s in structures)]
     if missing:
         raise ReebkinError(f"integrate.method 'chains': no interval labels branch(es) {missing}; "
@@ -313,8 +303,8 @@ def _chains(structures, fits, frames, params, graphs, surfaces, volumes, workers
         t = int(np.argmin(np.abs(np.asarray(fits[k][0]) - f)))
         model.append((np.asarray(fits[k][1])[t], np.asarray(fits[k][2])))
     facing = _travel_facing(structures, perms, frames)
-    cs = chain_structure(graphs, targets, facing, fallback=model, surfaces=surfaces,
-                         workers=workers, **chain_options(params))
+    cs = chain_structure(graphs, targets, facing, fallback=model, workers=workers,
+                         **chain_options(params))
     positions = cs.positions
     notes = cs.notes
     if params.chain_pose_fit == "volume":

@@ -79,14 +79,12 @@ class IntegrateParams:
     chain_arm_split: bool = param(True, "Method 'chains': an arm whose upper arm / forearm ratio "
                                   "is outside the human range 0.8-1.6 (its bend seldom seen) is "
                                   "split at the anthropometric ratio 1.27 (Winter 2009).")
-    chain_missing_arm: str = param("surface", "Method 'chains': an arm a frame's own Reeb graph does "
+    chain_missing_arm: str = param("model", "Method 'chains': an arm a frame's own Reeb graph does "
                                    "not show (touching the torso) is read off the deformed model "
                                    "('model') or interpolated in time from the frames that show "
-                                   "it ('interpolate'); 'surface' (needs chain_refine): "
-                                   "interpolated, then, where it hangs in the nearest frames "
-                                   "that show it, fitted to its centre line traced down the "
-                                   "side of the frame's surface mesh.",
-                                   choices=("model", "interpolate", "surface"))
+                                   "it ('interpolate'); chain_pose_fit 'volume' then places it "
+                                   "inside the body.",
+                                   choices=("model", "interpolate"))
     chain_spine_joints: int = param(3, "Method 'chains': trunk joints between the pelvis and the "
                                     "neck: 1 the chest (the trunk path's middle); 2 also a "
                                     "spine joint a quarter up the path; 3 also an upper chest "

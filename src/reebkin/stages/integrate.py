@@ -37,9 +37,6 @@ def add_arguments(parser):
                         help="Reeb graph JSON path pattern with {frame}; read only with "
                              "integrate.snap or integrate.method 'chains' (the fits already "
                              "carry the deformed graphs)")
-    parser.add_argument("--meshes", default=None,
-                        help="surface mesh PLY path pattern with {frame}; read only with "
-                             "integrate.chain_missing_arm 'surface'")
     parser.add_argument("--hulls", default=None,
                         help="visual hull npz path pattern with {frame}; read only with "
                              "integrate.chain_pose_fit 'volume'")
@@ -82,16 +79,6 @@ def _own_graphs(pattern, fit_path, frames, level=None):
                     np.asarray(lv.edges, dtype=np.int64).reshape(-1, 2),
                     np.asarray(lv.area, dtype=np.float64)))
     return out
-
-
-def _surfaces(pattern, frames):
-    """Each frame's surface mesh vertices (n_f, 3) float64."""
-    from ..mesh import read_ply
-
-    if not pattern:
-        raise ReebkinError("integrate.chain_missing_arm 'surface' needs --meshes (the mesh "
-                           "stage's {frame} pattern)")
-    return [read_ply(pattern.format(frame=f"{f:06d}"))[0] for f in frames]
 
 
 class _Hulls:
@@ -178,12 +165,10 @@ def run(args):
         graphs = _own_graphs(args.graphs, args.fits[0], frames, level=params.chain_level)
     else:
         graphs = _own_graphs(args.graphs, args.fits[0], frames) if params.snap else None
-    surfaces = (_surfaces(args.meshes, frames)
-                if params.method == "chains" and params.chain_missing_arm == "surface" else None)
     volumes = (_Hulls(args.hulls, frames, studio=studio, silhouettes=args.silhouettes)
                if params.method == "chains" and params.chain_pose_fit == "volume" else None)
     structure = integrate_structures(structures, fits, samples.index(frames), params=params,
-                                     graphs=graphs, surfaces=surfaces, volumes=volumes,
+                                     graphs=graphs, volumes=volumes,
                                      workers=max(1, args.workers))
     structure = dataclasses.replace(structure, frames=samples.frame(structure.frames))
     if studio is not None and not studio.axes.is_identity:
