@@ -42,8 +42,7 @@ OUT = Path(__file__).parent / "out"
 _PAPER = {"method": "paper"}
 _BARE_CHAINS = {"method": "chains", "chain_smooth": 0, "chain_wrist": "none", "chain_refine": False,
                 "chain_symmetric": False, "chain_arm_split": False, "chain_missing_arm": "model",
-                "chain_spine_joints": 1, "chain_head": "none", "chain_end_weight": 2.0,
-                "chain_pose_fit": "none"}
+                "chain_spine_joints": 1, "chain_end_weight": 2.0, "chain_pose_fit": "none"}
 
 #: name -> (deform, cluster, integrate) overrides; "paper" is the paper's method as published,
 #: "default_run" every default (the shipped run).
@@ -95,11 +94,11 @@ VARIANTS = {
     "missing_interpolate": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
                                      "chain_refine": True, "chain_symmetric": True,
                                      "chain_arm_split": True, "chain_missing_arm": "interpolate"}),
-    # A jointed spine and a head joint on top (session 3's default run).
-    "spine_head": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
-                            "chain_refine": True, "chain_symmetric": True,
-                            "chain_arm_split": True, "chain_missing_arm": "interpolate",
-                            "chain_spine_joints": 3, "chain_head": "narrowing"}),
+    # A jointed spine on top (session 3's default run, less its head joint).
+    "jointed_spine": ({}, {}, {**_BARE_CHAINS, "chain_smooth": 7, "chain_wrist": "area",
+                               "chain_refine": True, "chain_symmetric": True,
+                               "chain_arm_split": True, "chain_missing_arm": "interpolate",
+                               "chain_spine_joints": 3}),
     # The shipped run (config/config.yaml): every default, a branch's end node weighing as one
     # branch point.
     "default_run": ({}, {}, {}),

@@ -140,9 +140,11 @@ def test_config_overrides_merge_last():
     ({"datasets": {"w": {}}, "hull": {"voxel_mm": "small"}}, "config key 'hull.voxel_mm': 'small' must be a number"),
     ({"datasets": {"w": {}}, "integrate": {"method": "spline"}},
      r"config key 'integrate.method': 'spline' must be one of \['paper', 'chains'\]"),
-    # Removed by a leave-one-clip-out table: the surface arms did not pay.
+    # Removed by a leave-one-clip-out table: the surface arms and the head joint did not pay.
     ({"datasets": {"w": {}}, "integrate": {"chain_missing_arm": "surface"}},
      r"config key 'integrate.chain_missing_arm': 'surface' must be one of \['model', 'interpolate'\]"),
+    ({"datasets": {"w": {}}, "integrate": {"chain_head": "narrowing"}},
+     "config key 'integrate.chain_head': unknown key; allowed: "),
 ])
 def test_bad_config_is_one_line_naming_the_key(config, message):
     with pytest.raises(ReebkinError, match=message) as info:

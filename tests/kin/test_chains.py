@@ -420,40 +420,30 @@ def test_spine_joints_at_equal_shares_of_trunk_path(count, shares):
     np.testing.assert_allclose(lengths, np.broadcast_to(cs.lengths[1:], lengths.shape), atol=1e-9)
 
 
-@pytest.mark.parametrize("narrowing,head_at", [(True, 0.1), (False, 0.125)])
-def test_head_joint_at_neck_narrowing(narrowing, head_at):
+def test_head_is_one_link_from_the_neck_to_the_head_end():
     """The head branch (neck node, a node 0.1 m up, the head end 0.25 m up) narrows at its
-    middle node: the head joint goes there; with no narrowing, halfway up the head link."""
+    middle node: no joint goes there, the head end hangs from the neck."""
     graphs, targets, facing, _ = _bender(bend=0.3)
-    if narrowing:
-        graphs = [(n, e, np.r_[a[:5], 0.5, 2.0, a[7:]]) for n, e, a in graphs]
-    before = [g[2].copy() for g in graphs]
-    cs = chain_structure(graphs, targets, facing, trunk="split", head="narrowing")
-    assert all(np.array_equal(g[2], a) for g, a in zip(graphs, before))
+    graphs = [(n, e, np.r_[a[:5], 0.5, 2.0, a[7:]]) for n, e, a in graphs]
+    cs = chain_structure(graphs, targets, facing, trunk="split")
     idx = {n: j for j, n in enumerate(cs.names)}
-    assert cs.parents[idx["head"]] == idx["neck"] and cs.parents[idx["head_end"]] == idx["head"]
+    assert "head" not in idx and cs.parents[idx["head_end"]] == idx["neck"]
     for f, (nodes, _, _) in enumerate(graphs):
         up = (nodes[4] - nodes[2]) / np.linalg.norm(nodes[4] - nodes[2])
-        np.testing.assert_allclose(cs.positions[f, idx["head"]], nodes[4] + head_at * up, atol=1e-6)
         np.testing.assert_allclose(cs.positions[f, idx["head_end"]], nodes[4] + 0.25 * up,
                                    atol=1e-6)
-    assert any("head joint" in n for n in cs.notes)
 
 
-def test_chain_structure_rejects_bad_spine_and_head():
+def test_chain_structure_rejects_bad_spine_joints():
     graphs, targets, facing, _ = _bender(n_frames=6)
     for bad in (0, 4):
         with pytest.raises(ValueError, match="spine_joints"):
             chain_structure(graphs, targets, facing, spine_joints=bad)
-    with pytest.raises(ValueError, match="head"):
-        chain_structure(graphs, targets, facing, head="skull")
-    with pytest.raises(ValueError, match="areas"):
-        chain_structure([g[:2] for g in graphs], targets, facing, head="narrowing")
 
 
 def test_refine_with_a_jointed_spine_keeps_shoulders_and_lengths():
     graphs, targets, facing, truth = _bender()
-    cs = chain_structure(graphs, targets, facing, refine=True, spine_joints=3, head="narrowing")
+    cs = chain_structure(graphs, targets, facing, refine=True, spine_joints=3)
     for side in ("left", "right"):
         err = _joint_error(cs, truth, f"{side}_shoulder", f"{side}_arm", 0)
         assert np.max(err) < 0.025

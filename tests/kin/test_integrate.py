@@ -27,7 +27,7 @@ BVH_TOL = 1e-3
 PAPER = IntegrateParams(method="paper")
 BARE_CHAINS = IntegrateParams(method="chains", chain_smooth=0, chain_wrist="none",
                               chain_refine=False, chain_symmetric=False, chain_arm_split=False,
-                              chain_missing_arm="model", chain_spine_joints=1, chain_head="none",
+                              chain_missing_arm="model", chain_spine_joints=1,
                               chain_end_weight=2.0, chain_pose_fit="none")
 
 

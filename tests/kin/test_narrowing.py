@@ -1,9 +1,9 @@
-"""Tests of reebkin.kin.narrowing: wrist and head joints where the level sets narrow."""
+"""Tests of reebkin.kin.narrowing: wrist joints where the level sets narrow."""
 
 import numpy as np
 import pytest
 
-from reebkin.kin.narrowing import HAND_SHARE, HEAD_SHARE, hand_link, head_joint_depth, wrist_arc
+from reebkin.kin.narrowing import HAND_SHARE, hand_link, wrist_arc
 
 
 @pytest.mark.parametrize("spacing,wrist_at", [(0.03, 0.09), (0.04, 0.08), (0.02, 0.04)])
@@ -34,16 +34,6 @@ def test_wrist_arc_degenerate(p, areas):
             wrist_arc(p, areas)
     else:
         assert np.isnan(wrist_arc(p, areas))
-
-
-@pytest.mark.parametrize("arcs,depth,found", [([0.2, float("nan"), 0.22, 0.21], 0.21, 3),
-                                              ([], 0.15, 0), ([float("nan")], 0.15, 0),
-                                              ([0.5], 0.3 - 1e-9, 1)])
-def test_head_joint_depth(arcs, depth, found):
-    got, count = head_joint_depth(arcs, 0.3)
-    assert got == pytest.approx(depth) and count == found
-    assert 0 < got < 0.3
-    assert HEAD_SHARE == 0.5
 
 
 def _arms(n_frames=3):

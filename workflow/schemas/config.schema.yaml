@@ -788,15 +788,6 @@ properties:
           quarters up (the shoulders hang from the last; with chain_refine the spine bends between the
           pelvis and the thorax).'
         default: 3
-      chain_head:
-        type: string
-        enum:
-        - none
-        - narrowing
-        description: 'Method ''chains'': ''none'' the head is one link from the neck to the head end;
-          ''narrowing'' a head joint splits it where the level-set areas of the head branch narrow (the
-          neck).'
-        default: narrowing
       chain_end_weight:
         type: number
         minimum: 0.0

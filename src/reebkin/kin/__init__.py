@@ -27,7 +27,7 @@ Method 'chains' (``chains``: the steps) and its parts: ``framegraph``: a
 frame's own trunk and branches; ``endlabels``: end labels kept through the
 model's drift; ``polyline``: corners and fixed-length steps along a branch;
 ``trunkframe``: pelvis and thorax frames; ``limbroots``: hips and shoulders;
-``linklengths``: constant link lengths; ``narrowing``: wrist and head joints;
+``linklengths``: constant link lengths; ``narrowing``: wrist joints;
 ``ik``: two-link inverse kinematics; ``tracks``: smoothing and gaps over the
 frames; ``chainrefine``: every frame fitted together; ``refine``: one frame's
 joints fitted to its branches; ``shapefit``: a frame's joints fitted into its

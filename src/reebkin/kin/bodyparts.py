@@ -9,7 +9,7 @@ agree on them without importing each other.
 """
 
 __all__ = ["BRANCHES", "FIVE", "LIMBS", "PAIRS", "LIMB_LINKS", "LIMB_NAMES", "SPINE_NAMES",
-           "SPINE_SHARES", "PELVIS_BRANCHES", "THORAX_BRANCHES", "HEADS", "end_joint",
+           "SPINE_SHARES", "PELVIS_BRANCHES", "THORAX_BRANCHES", "end_joint",
            "limb_kind", "rigid_groups"]
 
 #: The trunk and the five branches, in the order tables and figures list them.
@@ -35,8 +35,6 @@ SPINE_SHARES = {1: (0.5,), 2: (0.25, 0.5), 3: (0.25, 0.5, 0.75)}
 #: and the four-way branch point).
 PELVIS_BRANCHES = ("left_leg", "right_leg")
 THORAX_BRANCHES = ("left_arm", "right_arm")
-#: How the head branch is jointed: one link, or split where its level sets narrow.
-HEADS = ("none", "narrowing")
 
 
 def end_joint(branch):

@@ -20,7 +20,7 @@ labelled against the legs, the facing), :mod:`~reebkin.kin.framegraph` (a
 frame's own branches or the model's), :mod:`~reebkin.kin.trunkframe` (the neck
 of a frame that lost an arm, the frames learnt from),
 :mod:`~reebkin.kin.limbroots`, :mod:`~reebkin.kin.linklengths`,
-:mod:`~reebkin.kin.narrowing` (wrist and head joints), :mod:`~reebkin.kin.ik`
+:mod:`~reebkin.kin.narrowing` (wrist joints), :mod:`~reebkin.kin.ik`
 and :mod:`~reebkin.kin.chainrefine`.
 """
 
@@ -30,7 +30,7 @@ import logging
 import numpy as np
 
 from ..errors import ReebkinError
-from .bodyparts import FIVE, HEADS, LIMB_LINKS, LIMB_NAMES, LIMBS, SPINE_NAMES, SPINE_SHARES, limb_kind
+from .bodyparts import FIVE, LIMB_LINKS, LIMB_NAMES, LIMBS, SPINE_NAMES, SPINE_SHARES, limb_kind
 from .chainrefine import refine_chains
 from .endlabels import LABEL_DISTANCE_M, neighbour_labels
 from .framegraph import (BRANCH_RATIO, branch_paths, frame_branches, label_ends, own_branches,
@@ -40,8 +40,7 @@ from .laterality import SWAP_ARMS, chirality_votes, facing_from_branches
 from .limbroots import (LINE_PRIOR_WEIGHT, mirror_roots, nearest_point_to_lines, proximal_lines,
                         root_prior)
 from .linklengths import pooled_lengths, share_sides, split_arm
-from .narrowing import HAND_REACH_M, HEAD_REACH_M, hand_link, head_joint_depth, own_wrist_arc, \
-    wrist_arc
+from .narrowing import HAND_REACH_M, hand_link, own_wrist_arc, wrist_arc
 from .polyline import arc_length, arc_point, compass_walk, corners
 from .refine import RefineWeights
 from .rigid import to_local, to_world, unit
@@ -99,7 +98,7 @@ class ChainStructure:
 def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_window=0,
                     n_links=None, placement="compass", label_distance=LABEL_DISTANCE_M,
                     trunk="rigid", wrist="none", refine=False, symmetric=False,
-                    arm_split=False, missing_arm="model", spine_joints=1, head="none",
+                    arm_split=False, missing_arm="model", spine_joints=1,
                     end_weight=RefineWeights.ends, workers=1):
     """The compact constant-length structure over all frames.
 
@@ -162,12 +161,6 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
         quarter of the way up it, ``upper_chest`` three quarters; 1: the
         chest; 2: spine and chest; 3: all three. The shoulders hang from
         the last of them.
-    head : {"none", "narrowing"}
-        ``"none"``: the head is one link from the neck to ``head_end``;
-        ``"narrowing"``: a ``head`` joint splits it where the level sets of
-        the head branch narrow (the neck; :func:`wrist_arc` within
-        :data:`HEAD_REACH_M` of the head's end node, median over the frames;
-        :data:`HEAD_SHARE` of the link where no frame shows it).
     refine : bool
         Move each frame's joints together onto its branch polylines
         (:func:`reebkin.kin.refine.refine_frame`), keeping the link lengths
@@ -184,11 +177,11 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     Returns
     -------
     ChainStructure
-        Joints ``pelvis``, the spine joints, ``neck``, (``head``,) ``head_end``
+        Joints ``pelvis``, the spine joints, ``neck``, ``head_end``
         and per limb its root joint, bends and end (arms: ``<side>_shoulder, _elbow, _wrist, <side>_arm_end``;
         legs: ``<side>_hip, _knee, _ankle, <side>_leg_end``; fewer with fewer
         links; with a `wrist`, arms of n links get ``<side>_wrist`` (or
-        ``_hand`` after a third link) before the end), at most 25.
+        ``_hand`` after a third link) before the end), at most 22.
 
     Notes
     -----
@@ -220,7 +213,7 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     for one frame); every link gets its median length over the frames; the
     joints are then stepped along each frame's polyline
     (:func:`compass_walk`) or placed by :func:`two_link_ik`. The head is one
-    link (two with a head joint) from the neck towards the head end node.
+    link from the neck towards the head end node.
     Lengths are thus exactly constant. The paper's conclusion asks
     for links kept inside the body: the corners lie on the medial axis.
 
@@ -231,12 +224,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
 
     n_links, end_targets, facing = _checked(
         graphs, end_targets, facing, fallback=fallback, n_links=n_links, placement=placement,
-        trunk=trunk, wrist=wrist, missing_arm=missing_arm, spine_joints=spine_joints, head=head,
+        trunk=trunk, wrist=wrist, missing_arm=missing_arm, spine_joints=spine_joints,
         end_weight=end_weight)
     notes = []
     end_targets = _labelled_targets(graphs, end_targets, label_distance, notes)
     seen = _read_frames(graphs, end_targets, fallback, label_distance=label_distance,
-                        missing_arm=missing_arm, wrist=wrist, head=head)
+                        missing_arm=missing_arm, wrist=wrist)
     neck_below_head(seen.polylines, seen.lost_arm, seen.head_paths)
     path = _trunk_path(seen, SPINE_SHARES[spine_joints], notes)
     if facing is None:
@@ -248,8 +241,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
                            fit=fit_frames(seen.have["trunk"], seen.shows_arms))
     roots = _limb_roots(seen, path, frames, n_links, symmetric=symmetric)
     free, polys = _free_corners(seen, frames, roots, n_links)
-    skeleton = _trunk_and_head(seen, path, frames, roots, spine_joints=spine_joints, head=head,
-                               smooth_window=smooth_window, notes=notes)
+    skeleton = _trunk_and_head(seen, path, frames, roots, spine_joints=spine_joints,
+                               smooth_window=smooth_window)
     lengths = _limb_lengths(seen, free, polys, n_links, wrist=wrist, arm_split=arm_split,
                             symmetric=symmetric, notes=notes)
     for b in LIMBS:
@@ -270,13 +263,12 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
 
 
 def _checked(graphs, end_targets, facing, *, fallback, n_links, placement, trunk, wrist,
-             missing_arm, spine_joints, head, end_weight):
+             missing_arm, spine_joints, end_weight):
     """The options checked (ValueError naming the allowed values): n_links, targets, facing."""
     for option, value, allowed in (("placement", placement, _PLACEMENTS), ("trunk", trunk, TRUNKS),
                                    ("wrist", wrist, _WRISTS),
                                    ("missing_arm", missing_arm, _MISSING_ARMS),
-                                   ("spine_joints", spine_joints, tuple(SPINE_NAMES)),
-                                   ("head", head, HEADS)):
+                                   ("spine_joints", spine_joints, tuple(SPINE_NAMES))):
         if value not in allowed:
             raise ValueError(f"{option} must be one of {allowed}, not {value!r}")
     n_links = dict(LIMB_LINKS if n_links is None else n_links)
@@ -325,20 +317,19 @@ class _Seen:
     from_model: dict         # part -> frames that took it from the deformed model
     polylines: list          # per frame: part -> (k, 3) polyline
     hand_arcs: dict          # arm -> wrist arcs of the frames showing it
-    head_arcs: list          # neck arcs of the frames showing the head
     shows_arms: np.ndarray   # (F,) bool: own trunk, head and both arms
     lost_arm: list           # per frame lacking an arm: pelvis-to-head-end path, else None
     head_paths: list         # head branch path lengths of the frames showing both arms
     own_ends: np.ndarray     # (F, 5, 3): own end nodes, NaN where not shown
 
 
-def _read_frames(graphs, end_targets, fallback, *, label_distance, missing_arm, wrist, head):
+def _read_frames(graphs, end_targets, fallback, *, label_distance, missing_arm, wrist):
     """Step 2: each frame's trunk and branch polylines, and what they show."""
     n_frames = len(graphs)
     seen = _Seen(valid=np.zeros(n_frames, dtype=bool),
                  have={b: np.zeros(n_frames, dtype=bool) for b in _PARTS},
                  from_model={b: 0 for b in _PARTS}, polylines=[dict() for _ in range(n_frames)],
-                 hand_arcs={b: [] for b in ("left_arm", "right_arm")}, head_arcs=[],
+                 hand_arcs={b: [] for b in ("left_arm", "right_arm")},
                  shows_arms=np.zeros(n_frames, dtype=bool), lost_arm=[None] * n_frames,
                  head_paths=[], own_ends=np.full((n_frames, 5, 3), np.nan))
     for f, graph in enumerate(graphs):
@@ -355,7 +346,7 @@ def _read_frames(graphs, end_targets, fallback, *, label_distance, missing_arm, 
             if b != "trunk" and poly is own.get(b):
                 seen.own_ends[f, FIVE.index(b)] = poly[-1]
         seen.valid[f] = len(own) == 6 and all(b in seen.polylines[f] and b in own for b in FIVE)
-        _narrowings(seen, f, graph, own, wrist=wrist, head=head)
+        _narrowings(seen, f, graph, own, wrist=wrist)
         if "head" in own and seen.polylines[f].get("trunk") is own.get("trunk"):
             seen.shows_arms[f] = "left_arm" in own and "right_arm" in own
             if not seen.shows_arms[f]:
@@ -365,20 +356,14 @@ def _read_frames(graphs, end_targets, fallback, *, label_distance, missing_arm, 
     return seen
 
 
-def _narrowings(seen, f, graph, own, *, wrist, head):
-    """Frame `f`'s wrist and neck narrowings on its own arms and head (in `seen`)."""
+def _narrowings(seen, f, graph, own, *, wrist):
+    """Frame `f`'s wrist narrowings on its own arms (in `seen`)."""
     if wrist == "area":
         if len(graph) < 3:
             raise ValueError("wrist='area' needs each graph's node areas (nodes, edges, areas)")
         for b in seen.hand_arcs:
             if b in own and seen.polylines[f].get(b) is own[b]:
                 seen.hand_arcs[b].append(own_wrist_arc(own[b], graph[0], graph[2]))
-    if head == "narrowing":
-        if len(graph) < 3:
-            raise ValueError("head='narrowing' needs each graph's node areas (nodes, edges, areas)")
-        if "head" in own and seen.polylines[f].get("head") is own["head"]:
-            seen.head_arcs.append(own_wrist_arc(own["head"], graph[0], graph[2],
-                                                reach=HEAD_REACH_M))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -535,8 +520,8 @@ class _Skeleton:
         return len(self.names) - 1
 
 
-def _trunk_and_head(seen, path, frames, roots, *, spine_joints, head, smooth_window, notes):
-    """Step 8: pelvis, spine joints, neck, (head,) head end."""
+def _trunk_and_head(seen, path, frames, roots, *, spine_joints, smooth_window):
+    """Step 8: pelvis, spine joints, neck, head end."""
     n_frames = len(seen.polylines)
     spine_names = SPINE_NAMES[spine_joints]
     ok = np.flatnonzero(frames.fit)
@@ -553,14 +538,7 @@ def _trunk_and_head(seen, path, frames, roots, *, spine_joints, head, smooth_win
     skeleton = _Skeleton(names, ["trunk"] * len(names), list(range(-1, len(names) - 1)),
                          [pelvis, *frames.spine, neck])
     head_len = float(np.median(np.linalg.norm(head_end[hv] - neck[hv], axis=1)))
-    head_dir = unit(head_end - neck)
-    parent = len(names) - 1
-    if head == "narrowing":
-        top, count = head_joint_depth(seen.head_arcs, head_len)
-        notes.append(f"head joint {1000 * top:.0f} mm below the head end "
-                     f"({count} frame(s) show the narrowing)")
-        parent = skeleton.add("head", "head", parent, neck + (head_len - top) * head_dir)
-    skeleton.add("head_end", "head", parent, neck + head_len * head_dir)
+    skeleton.add("head_end", "head", len(names) - 1, neck + head_len * unit(head_end - neck))
     return skeleton
 
 

@@ -92,10 +92,6 @@ class IntegrateParams:
                                     "shoulders hang from the last; with chain_refine the spine "
                                     "bends between the pelvis and the thorax).", minimum=1,
                                     maximum=3)
-    chain_head: str = param("narrowing", "Method 'chains': 'none' the head is one link from the neck "
-                            "to the head end; 'narrowing' a head joint splits it where the "
-                            "level-set areas of the head branch narrow (the neck).",
-                            choices=("none", "narrowing"))
     chain_end_weight: float = param(1.0, "Method 'chains' with chain_refine: weight of a branch's "
                                     "end node in the per-frame fit, against one of its branch "
                                     "points (the square root of its residual's weight; "
@@ -130,4 +126,4 @@ def chain_options(params):
                 trunk=params.chain_trunk, wrist=params.chain_wrist, refine=params.chain_refine,
                 symmetric=params.chain_symmetric, arm_split=params.chain_arm_split,
                 missing_arm=params.chain_missing_arm, spine_joints=params.chain_spine_joints,
-                head=params.chain_head, end_weight=params.chain_end_weight)
+                end_weight=params.chain_end_weight)

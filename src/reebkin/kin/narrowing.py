@@ -1,9 +1,9 @@
-"""Where a branch's level sets narrow: the wrist before the hand, the neck below the head.
+"""Where an arm's level sets narrow: the wrist before the hand.
 
-Going back from a branch's end node the level sets widen over the hand (or
-the head), then narrow to the wrist (the neck): :func:`wrist_arc` finds that
-narrowing in one frame from the nodes' area shares (Sec 2.1), and the median
-over the frames places the joint (:func:`hand_link`, :func:`head_joint_depth`).
+Going back from an arm's end node the level sets widen over the hand, then
+narrow to the wrist: :func:`wrist_arc` finds that narrowing in one frame from
+the nodes' area shares (Sec 2.1), and the median over the frames places the
+joint (:func:`hand_link`).
 """
 
 import numpy as np
@@ -12,7 +12,7 @@ from .linklengths import pooled_lengths
 from .polyline import arc_length, corners, cut
 from .tracks import interp_invalid
 
-__all__ = ['HAND_REACH_M', 'HAND_SHARE', 'HEAD_REACH_M', 'HEAD_SHARE', 'wrist_arc', 'own_wrist_arc', 'hand_link', 'head_joint_depth']
+__all__ = ['HAND_REACH_M', 'HAND_SHARE', 'wrist_arc', 'own_wrist_arc', 'hand_link']
 
 # Arc length (m) back from an arm's end node within which the wrist's narrowing is sought (a
 # hand is ~0.11 of the body height long, its end node about halfway along it).
@@ -21,11 +21,6 @@ HAND_REACH_M = 0.15
 # from the anthropometric segment lengths (upper arm 0.186 H, forearm 0.146 H, half hand
 # 0.054 H; Winter 2009, Fig 4.1): 0.054 / (0.186 + 0.146 + 0.054).
 HAND_SHARE = 0.14
-# Arc length (m) back from the head's end node within which the neck's narrowing is sought (a
-# head is ~0.13 of the body height tall; Winter 2009, Fig 4.1).
-HEAD_REACH_M = 0.3
-# Head joint's share of the neck-to-head-end link where no frame shows the narrowing.
-HEAD_SHARE = 0.5
 # Below this length (m) a vector has no direction.
 _TINY = 1e-9
 
@@ -77,10 +72,10 @@ def wrist_arc(polyline, areas, *, reach=HAND_REACH_M):
     return float("nan")
 
 
-def own_wrist_arc(polyline, nodes, areas, *, reach=HAND_REACH_M):
-    """:func:`wrist_arc` of a branch polyline made of a graph's nodes."""
+def own_wrist_arc(polyline, nodes, areas):
+    """:func:`wrist_arc` of an arm polyline made of a graph's nodes."""
     idx = np.argmin(np.linalg.norm(polyline[:, None] - nodes[None], axis=2), axis=1)
-    return wrist_arc(polyline, np.asarray(areas, dtype=np.float64)[idx], reach=reach)
+    return wrist_arc(polyline, np.asarray(areas, dtype=np.float64)[idx])
 
 
 def hand_link(free, polys, have, n_links, arcs, wrist):
@@ -108,40 +103,3 @@ def hand_link(free, polys, have, n_links, arcs, wrist):
     hand = float(np.median(np.linalg.norm(track[have, -1] - track[have, -2], axis=1)))
     return hand, np.r_[arm_lengths, max(hand, _TINY)], track
 
-
-def head_joint_depth(arcs, head_len):
-    """Depth (m) of the head joint below the head end, from the frames' neck narrowings.
-
-    Parameters
-    ----------
-    arcs : sequence of float
-        Per frame showing its own head branch, :func:`wrist_arc` within
-        :data:`HEAD_REACH_M` of the head's end node (NaN: no narrowing).
-    head_len : float
-        The neck-to-head-end link length (m).
-
-    Returns
-    -------
-    depth : float
-        The median of the narrowings found, else :data:`HEAD_SHARE` of the
-        link; kept strictly inside the link.
-    found : int
-        Frames that show the narrowing.
-
-    Notes
-    -----
-    The head's level sets narrow at the neck as a hand's do at the wrist;
-    without any narrowing the joint splits the link (:data:`HEAD_SHARE`, a
-    default, not a value tuned on a clip; commit acd33fc).
-
-    Examples
-    --------
-    >>> head_joint_depth([0.2, float("nan"), 0.22, 0.21], 0.3)
-    (0.21, 3)
-    >>> head_joint_depth([], 0.3)
-    (0.15, 0)
-    """
-    found = np.asarray(arcs, dtype=np.float64)
-    found = found[np.isfinite(found)]
-    top = float(np.median(found)) if len(found) else (1.0 - HEAD_SHARE) * head_len
-    return min(max(top, _TINY), head_len - _TINY), len(found)
