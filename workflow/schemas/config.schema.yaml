@@ -904,8 +904,8 @@ properties:
         type: integer
         minimum: 1
         description: 'Joints kept by the ''kimimaro_budget'' variant (the proposed structure''s count:
-          23 for the default run).'
-        default: 23
+          22 for the default run).'
+        default: 22
       scale:
         type: number
         exclusiveMinimum: 0.0

@@ -41,8 +41,8 @@ _STRAIGHT = 1e-9
 class PeerParams:
     """Parameters of the kimimaro TEASAR skeleton peer."""
 
-    budget: int = param(23, "Joints kept by the 'kimimaro_budget' variant (the proposed structure's "
-                        "count: 23 for the default run).",
+    budget: int = param(22, "Joints kept by the 'kimimaro_budget' variant (the proposed structure's "
+                        "count: 22 for the default run).",
                         minimum=1)
     scale: float = param(1.5, "TEASAR rolling-ball scale: invalidation radius = scale * boundary distance + const.",
                          exclusive_minimum=0.0)
