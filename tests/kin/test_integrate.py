@@ -250,3 +250,26 @@ def test_integrate_chains_end_weight_reaches_the_fit():
     with pytest.raises(ValueError, match="end_weight"):
         integrate_structures(structures, fits, frames, graphs=graphs,
                              params=dataclasses.replace(base, chain_end_weight=-1.0))
+
+
+def test_integrate_chains_pose_smooth_smooths_the_volume_fit():
+    # One box holding the whole walk: the volume fit runs, and smoothing its result in time is
+    # exactly chain_pose_smooth's difference.
+    from reebkin.kin.articulation import impose_lengths
+    from reebkin.kin.tracks import smooth_tracks
+
+    frames, positions, edges, _ = walker(n_frames=30)
+    fits, structures = _split(frames, positions, edges, [(0, 18), (12, 30)])
+    graphs = [(positions[f], edges) for f in range(len(frames))]
+    lo = positions.reshape(-1, 3).min(axis=0) - 0.3
+    box = (np.ones(np.ceil((positions.reshape(-1, 3).max(axis=0) + 0.3 - lo) / 0.05).astype(int), bool),
+           lo, 0.05)
+    base = dataclasses.replace(BARE_CHAINS, chain_smooth=5, chain_pose_fit="volume")
+    raw, smooth = (integrate_structures(structures, fits, frames, graphs=graphs, volumes=[box] * 30,
+                                        params=dataclasses.replace(base, chain_pose_smooth=on))
+                   for on in (False, True))
+    assert raw.names == smooth.names
+    lengths = raw.link_lengths()[0]
+    expected = impose_lengths(smooth_tracks(raw.positions, window=5), raw.parents, lengths)
+    np.testing.assert_allclose(smooth.positions, expected, atol=1e-9)
+    assert not np.allclose(raw.positions, smooth.positions, atol=1e-6)

@@ -308,7 +308,8 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
     positions = cs.positions
     notes = cs.notes
     if params.chain_pose_fit == "volume":
-        positions = _volume_fit(cs, volumes, params.chain_smooth, workers)
+        positions = _volume_fit(cs, volumes, params.chain_smooth if params.chain_pose_smooth else 0,
+                                workers)
         notes = notes + ("joints fitted into each frame's visual hull (chain_pose_fit 'volume')",)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
@@ -325,7 +326,8 @@ def _volume_fit(cs, volumes, smooth_window, workers):
     The end joint of each of the five branches is drawn to the end node of
     the frame's own graph where it shows the branch; the pelvis (first spine
     joint, hips) and the thorax (last spine joint, neck, shoulders) keep
-    their shapes, as in the chains refinement.
+    their shapes, as in the chains refinement. With a `smooth_window` the
+    fitted joints are then smoothed in time (``chain_pose_smooth``).
     """
     index = {n: j for j, n in enumerate(cs.names)}
     n_frames, n_joints = cs.positions.shape[:2]
