@@ -721,7 +721,8 @@ properties:
         type: integer
         minimum: 0
         description: 'Savitzky-Golay window (frames, odd) over the trunk frames, chain corners and end-points
-          before the constant-length fit (method ''chains''); 0 or 1: none.'
+          before the constant-length fit (method ''chains''), and over the end nodes the volume fit draws
+          the end joints to; 0 or 1: none.'
         default: 7
       chain_placement:
         type: string

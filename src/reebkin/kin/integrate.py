@@ -38,7 +38,7 @@ from .intervallabels import end_tracks as _end_tracks
 from .intervallabels import travel_facing as _travel_facing
 from .rigid import minimal_rotation
 from .shapefit import fit_volumes
-from .tracks import smooth_tracks
+from .tracks import smooth_observed, smooth_tracks
 
 __all__ = ["IntegrateParams", "KinematicStructure", "choose_branches", "carry_points", "human_trunk",
            "snap_to_graph",
@@ -308,8 +308,9 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
     positions = cs.positions
     notes = cs.notes
     if params.chain_pose_fit == "volume":
-        positions = _volume_fit(cs, volumes, params.chain_smooth if params.chain_pose_smooth else 0,
-                                workers)
+        positions = _volume_fit(cs, volumes, target_window=params.chain_smooth,
+                                pose_window=params.chain_smooth if params.chain_pose_smooth else 0,
+                                workers=workers)
         notes = notes + ("joints fitted into each frame's visual hull (chain_pose_fit 'volume')",)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
@@ -320,13 +321,15 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
                               chosen={}, notes=notes)
 
 
-def _volume_fit(cs, volumes, smooth_window, workers):
+def _volume_fit(cs, volumes, *, target_window, pose_window, workers):
     """The chains joints fitted into each frame's hull (:func:`reebkin.kin.shapefit.fit_volumes`).
 
     The end joint of each of the five branches is drawn to the end node of
-    the frame's own graph where it shows the branch; the pelvis (first spine
+    the frame's own graph where it shows the branch, that node's track
+    smoothed over the frames showing it (`target_window`: a graph's end node
+    wanders about the tip from frame to frame); the pelvis (first spine
     joint, hips) and the thorax (last spine joint, neck, shoulders) keep
-    their shapes, as in the chains refinement. With a `smooth_window` the
+    their shapes, as in the chains refinement. With a `pose_window` the
     fitted joints are then smoothed in time (``chain_pose_smooth``).
     """
     index = {n: j for j, n in enumerate(cs.names)}
@@ -336,16 +339,16 @@ def _volume_fit(cs, volumes, smooth_window, workers):
     for i, b in enumerate(FIVE):
         end = index.get(end_joint(b))
         if end is not None and cs.own_ends is not None:
-            targets[:, end] = cs.own_ends[:, i]
             shown[b] = np.all(np.isfinite(cs.own_ends[:, i]), axis=1)
+            targets[:, end] = smooth_observed(cs.own_ends[:, i], shown[b], window=target_window)
     observed = np.stack([shown.get(b, cs.valid) for b in cs.branches], axis=1)
     trunk = [n for n, b in zip(cs.names, cs.branches) if b == "trunk"]
     spine = trunk[1:-1] or trunk[:1]
     groups = [[index[n] for n in g if n in index] for g in rigid_groups(spine)]
     fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, end_targets=targets,
                             observed=observed, rigid_groups=groups, workers=workers)
-    if smooth_window:
-        fitted = impose_lengths(smooth_tracks(fitted, window=smooth_window), cs.parents,
+    if pose_window:
+        fitted = impose_lengths(smooth_tracks(fitted, window=pose_window), cs.parents,
                                 cs.lengths)
     return fitted
 

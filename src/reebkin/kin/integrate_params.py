@@ -51,7 +51,8 @@ class IntegrateParams:
                              "it is deeper.", minimum=0)
     chain_smooth: int = param(7, "Savitzky-Golay window (frames, odd) over the trunk frames, "
                               "chain corners and end-points before the constant-length fit "
-                              "(method 'chains'); 0 or 1: none.", minimum=0)
+                              "(method 'chains'), and over the end nodes the volume fit draws "
+                              "the end joints to; 0 or 1: none.", minimum=0)
     chain_placement: str = param("compass", "Per-frame joints of a chain (method 'chains'): "
                                  "'compass' steps the fixed link lengths along the frame's "
                                  "branch polyline; 'ik' a two-link inverse kinematics towards "
