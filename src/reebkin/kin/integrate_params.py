@@ -111,11 +111,12 @@ class IntegrateParams:
                                 choices=POSE_FITS)
     chain_pose_smooth: bool = param(False, "Method 'chains' with chain_pose_fit 'volume': smooth "
                                     "the fitted joints in time (the chain_smooth window). The fit "
-                                    "starts from joints already smoothed; smoothing its result "
-                                    "again lowers the jitter and, on the development clips, Edist "
-                                    "by 0.4-2.7 mm, but moves fast limbs back out of the "
-                                    "silhouettes (joints inside every silhouette: child_rope 99.9 "
-                                    "-> 94.4 %, rg_dance_a 99.8 -> 95.3 %).")
+                                    "starts from joints already smoothed and draws the end joints "
+                                    "to smoothed end nodes; smoothing its result again lowered "
+                                    "Edist on the development clips by 0.4-2.7 mm (measured "
+                                    "before the end nodes were smoothed), but moves fast limbs "
+                                    "back out of the silhouettes (joints inside every silhouette: "
+                                    "child_rope 99.9 -> 94.4 %, rg_dance_a 99.8 -> 95.3 %).")
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=BVH_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",
                                   exclusive_minimum=0.0)
