@@ -49,19 +49,16 @@ def test_volume_field_outside_the_grid_adds_the_distance_to_it():
     assert near[0] > 1.7
 
 
-def test_two_link_arm_started_bent_and_outside_comes_inside_to_the_end():
+def test_two_link_arm_started_bent_and_outside_comes_inside():
     field = _field()
     start = np.array([[0.12, 0.15, 0.15], [0.3, 0.15, 0.33], [0.45, 0.15, 0.45]])
     radii = np.array([0.0, 0.04, 0.04])
-    out = fit_frame(start, PARENTS, LENGTHS, field, radii,
-                    end_targets=np.array([[np.nan] * 3, [np.nan] * 3, B + [-0.02, 0, 0]]),
-                    weights=ShapeFitWeights(prior=0.0))
+    out = fit_frame(start, PARENTS, LENGTHS, field, radii, weights=ShapeFitWeights(prior=0.0))
     t = np.linspace(0, 1, 11)[:, None]
     before = np.vstack([start[0] + t * (start[1] - start[0]), start[1] + t * (start[2] - start[1])])
     assert np.max(field(before)[0]) > 0.2
     bones = np.vstack([out[0] + t * (out[1] - out[0]), out[1] + t * (out[2] - out[1])])
     assert np.all(field(bones)[0] < 0.0)
-    assert np.linalg.norm(out[2] - (B + [-0.02, 0, 0])) < 0.03
     np.testing.assert_allclose(np.linalg.norm(np.diff(out, axis=0), axis=1), LENGTHS[1:],
                                rtol=0, atol=1e-12)
 

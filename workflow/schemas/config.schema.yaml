@@ -721,8 +721,7 @@ properties:
         type: integer
         minimum: 0
         description: 'Savitzky-Golay window (frames, odd) over the trunk frames, chain corners and end-points
-          before the constant-length fit (method ''chains''), and over the end nodes the volume fit draws
-          the end joints to; 0 or 1: none.'
+          before the constant-length fit (method ''chains''); 0 or 1: none.'
         default: 7
       chain_placement:
         type: string
@@ -811,11 +810,10 @@ properties:
       chain_pose_smooth:
         type: boolean
         description: 'Method ''chains'' with chain_pose_fit ''volume'': smooth the fitted joints in time
-          (the chain_smooth window). The fit starts from joints already smoothed and draws the end joints
-          to smoothed end nodes; smoothing its result again lowered Edist on the development clips by
-          0.4-2.7 mm (measured before the end nodes were smoothed), but moves fast limbs back out of the
-          silhouettes (joints inside every silhouette: child_rope 99.9 -> 94.4 %, rg_dance_a 99.8 -> 95.3
-          %).'
+          (the chain_smooth window). The fit starts from joints already smoothed; smoothing its result
+          again lowered Edist on the development clips by 0.4-2.7 mm (measured with session 8''s fit),
+          but moves fast limbs back out of the silhouettes (joints inside every silhouette: child_rope
+          99.9 -> 94.4 %, rg_dance_a 99.8 -> 95.3 %).'
         default: false
       bvh_order:
         type: string

@@ -38,7 +38,7 @@ from .intervallabels import end_tracks as _end_tracks
 from .intervallabels import travel_facing as _travel_facing
 from .rigid import minimal_rotation
 from .shapefit import fit_volumes
-from .tracks import smooth_observed, smooth_tracks
+from .tracks import smooth_tracks
 
 __all__ = ["IntegrateParams", "KinematicStructure", "choose_branches", "carry_points", "human_trunk",
            "snap_to_graph",
@@ -308,7 +308,7 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
     positions = cs.positions
     notes = cs.notes
     if params.chain_pose_fit == "volume":
-        positions = _volume_fit(cs, volumes, target_window=params.chain_smooth,
+        positions = _volume_fit(cs, volumes,
                                 pose_window=params.chain_smooth if params.chain_pose_smooth else 0,
                                 workers=workers)
         notes = notes + ("joints fitted into each frame's visual hull (chain_pose_fit 'volume')",)
@@ -321,32 +321,24 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
                               chosen={}, notes=notes)
 
 
-def _volume_fit(cs, volumes, *, target_window, pose_window, workers):
+def _volume_fit(cs, volumes, *, pose_window, workers):
     """The chains joints fitted into each frame's hull (:func:`reebkin.kin.shapefit.fit_volumes`).
 
-    The end joint of each of the five branches is drawn to the end node of
-    the frame's own graph where it shows the branch, that node's track
-    smoothed over the frames showing it (`target_window`: a graph's end node
-    wanders about the tip from frame to frame); the pelvis (first spine
-    joint, hips) and the thorax (last spine joint, neck, shoulders) keep
-    their shapes, as in the chains refinement. With a `pose_window` the
-    fitted joints are then smoothed in time (``chain_pose_smooth``).
+    The pelvis (first spine joint, hips) and the thorax (last spine joint,
+    neck, shoulders) keep their shapes, as in the chains refinement; the
+    links' thicknesses are learnt from the frames whose own graph shows
+    their branch. With a `pose_window` the fitted joints are then smoothed in
+    time (``chain_pose_smooth``).
     """
     index = {n: j for j, n in enumerate(cs.names)}
-    n_frames, n_joints = cs.positions.shape[:2]
-    targets = np.full((n_frames, n_joints, 3), np.nan)
-    shown = {}
-    for i, b in enumerate(FIVE):
-        end = index.get(end_joint(b))
-        if end is not None and cs.own_ends is not None:
-            shown[b] = np.all(np.isfinite(cs.own_ends[:, i]), axis=1)
-            targets[:, end] = smooth_observed(cs.own_ends[:, i], shown[b], window=target_window)
+    shown = {} if cs.own_ends is None else \
+        {b: np.all(np.isfinite(cs.own_ends[:, i]), axis=1) for i, b in enumerate(FIVE)}
     observed = np.stack([shown.get(b, cs.valid) for b in cs.branches], axis=1)
     trunk = [n for n, b in zip(cs.names, cs.branches) if b == "trunk"]
     spine = trunk[1:-1] or trunk[:1]
     groups = [[index[n] for n in g if n in index] for g in rigid_groups(spine)]
-    fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, end_targets=targets,
-                            observed=observed, rigid_groups=groups, workers=workers)
+    fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, observed=observed,
+                            rigid_groups=groups, workers=workers)
     if pose_window:
         fitted = impose_lengths(smooth_tracks(fitted, window=pose_window), cs.parents,
                                 cs.lengths)

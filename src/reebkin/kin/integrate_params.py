@@ -51,8 +51,7 @@ class IntegrateParams:
                              "it is deeper.", minimum=0)
     chain_smooth: int = param(7, "Savitzky-Golay window (frames, odd) over the trunk frames, "
                               "chain corners and end-points before the constant-length fit "
-                              "(method 'chains'), and over the end nodes the volume fit draws "
-                              "the end joints to; 0 or 1: none.", minimum=0)
+                              "(method 'chains'); 0 or 1: none.", minimum=0)
     chain_placement: str = param("compass", "Per-frame joints of a chain (method 'chains'): "
                                  "'compass' steps the fixed link lengths along the frame's "
                                  "branch polyline; 'ik' a two-link inverse kinematics towards "
@@ -111,11 +110,10 @@ class IntegrateParams:
                                 choices=POSE_FITS)
     chain_pose_smooth: bool = param(False, "Method 'chains' with chain_pose_fit 'volume': smooth "
                                     "the fitted joints in time (the chain_smooth window). The fit "
-                                    "starts from joints already smoothed and draws the end joints "
-                                    "to smoothed end nodes; smoothing its result again lowered "
-                                    "Edist on the development clips by 0.4-2.7 mm (measured "
-                                    "before the end nodes were smoothed), but moves fast limbs "
-                                    "back out of the silhouettes (joints inside every silhouette: "
+                                    "starts from joints already smoothed; smoothing its result "
+                                    "again lowered Edist on the development clips by 0.4-2.7 mm "
+                                    "(measured with session 8's fit), but moves fast limbs back "
+                                    "out of the silhouettes (joints inside every silhouette: "
                                     "child_rope 99.9 -> 94.4 %, rg_dance_a 99.8 -> 95.3 %).")
     bvh_order: str = param("ZXY", "Euler order of the BVH rotation channels.", choices=BVH_ORDERS)
     bvh_unit_scale: float = param(0.01, "Metres per BVH file unit (0.01 writes centimetres).",

@@ -13,13 +13,14 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
 * every part of the hull is explained by some bone: a voxel farther from
   every bone than that bone's thickness pulls the nearest one towards it
   (the data-to-model term of voxel body trackers);
-* a branch's end joint reaches the branch's end node where the frame's own
-  Reeb graph shows the branch;
 * the joints stay, weakly, near the chains solution, which carries the
   continuity in time (smoothed over the frames). No term ties a frame to the
   previous frame's fit: such a term made the joints lag behind fast limbs
   (walk Edist 21.4 mm without it, 27.5 mm with it), and without it the
-  frames are fitted independently, in parallel.
+  frames are fitted independently, in parallel. Nor is a branch's end
+  joint drawn to the end node of the frame's own Reeb graph: the chains
+  solution already reaches it, and such a term, at any weight tried, only
+  raised the error (its weight 0.3 -> 0 took the walk from 22.7 to 20.8 mm).
 
 The thickness of each link is learnt from the data: the median depth of its
 bone inside the hulls over the frames whose own graph shows its branch.
@@ -90,8 +91,6 @@ class ShapeFitWeights:
         Per bone and camera: bone samples outside the camera's silhouette.
     coverage : float
         Hull voxels farther from every bone than its thickness (per term mean).
-    ends : float
-        Per end joint: a branch's end joint against the end node of the frame's own graph.
     prior : float
         Per joint: against the chains solution of the frame.
     """
@@ -99,7 +98,6 @@ class ShapeFitWeights:
     inside: float = 1.0
     silhouette: float = 1.0
     coverage: float = 0.0
-    ends: float = 0.3
     prior: float = 0.1
 
 
@@ -379,7 +377,7 @@ class _Articulation:
         return motion
 
 
-def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid_pairs=(),
+def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
               weights=None, coverage=None, silhouettes=None):
     """One frame's joints moved into its volume and silhouettes (lengths and rigid groups kept).
 
@@ -395,9 +393,6 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid
         The frame's hull.
     radii : (J,) float64
         Thickness of each link (:func:`link_radii`).
-    end_targets : (J, 3) float64, optional
-        Per joint the point it should reach (NaN: none), e.g. the frame's
-        own Reeb graph's end nodes for the branches' end joints.
     rigid_pairs : sequence of (int, int, float)
         Sibling joint pairs whose distance is kept exactly (the pelvis's and
         the thorax's shapes; see :func:`reebkin.kin.refine.refine_frame`).
@@ -425,7 +420,6 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid
       ``d_c`` the distance from camera c's silhouette in metres at the
       sample's depth (:class:`~reebkin.kin.silhouettefield.SilhouetteField`);
     * coverage: per hull point ``max(min_j (|q - bone_j| - radius_j), 0)``;
-    * ends: ``x_j - target_j`` where a target is given;
     * prior: ``x - joints``;
 
     the samples of one bone weighing together as one residual of the bone.
@@ -483,17 +477,11 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid
     if w.coverage > 0:
         q = field.samples(COVERAGE_SAMPLES) if coverage is None else np.asarray(coverage, float)
     use_sil = silhouettes is not None and len(silhouettes) > 0 and w.silhouette > 0
-    ends = np.zeros(0, dtype=np.int64)
-    end_xyz = np.zeros((0, 3))
-    if end_targets is not None:
-        end_targets = np.asarray(end_targets, dtype=np.float64)
-        ends = np.flatnonzero(np.all(np.isfinite(end_targets), axis=1))
-        end_xyz = end_targets[ends]
     n_j = len(start)
     per_sample = 1.0 / np.sqrt(len(t))
     scale = {"inside": w.inside * per_sample, "silhouette": w.silhouette * per_sample,
              "coverage": w.coverage / np.sqrt(max(len(q), 1)),
-             "ends": w.ends, "prior": w.prior}
+             "prior": w.prior}
     cache = {}
 
     def evaluate(params, with_jac=True):
@@ -539,10 +527,6 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid
             if with_jac:
                 jac = [_soft_l1_jacobian(data, np.vstack(jac), LOSS_SCALE_M)]
             res = [_soft_l1(data, LOSS_SCALE_M)]
-        if len(ends) and w.ends > 0:
-            res.append(scale["ends"] * (x[ends] - end_xyz).ravel())
-            if with_jac:
-                jac.append(scale["ends"] * per_joint[ends].reshape(-1, art.size))
         res.append(scale["prior"] * (x - start).ravel())
         if with_jac:
             jac.append(scale["prior"] * per_joint.reshape(-1, art.size))
@@ -561,17 +545,16 @@ def fit_frame(joints, parents, lengths, field, radii, *, end_targets=None, rigid
 
 def _fit_one(task, f):
     """Frame `f` of a :func:`fit_volumes` task, its hull read and dropped here."""
-    positions, parents, lengths, volumes, end_targets, radii, pairs, weights = task
+    positions, parents, lengths, volumes, radii, pairs, weights = task
     # One field at a time: a clip's fields together would hold gigabytes.
     shape = _as_shape(volumes[f])
     field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
     views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
-    targets = None if end_targets is None else end_targets[f]
-    return fit_frame(positions[f], parents, lengths, field, radii, end_targets=targets,
-                     rigid_pairs=pairs, weights=weights, silhouettes=views)
+    return fit_frame(positions[f], parents, lengths, field, radii, rigid_pairs=pairs,
+                     weights=weights, silhouettes=views)
 
 
-def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, observed=None,
+def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
                 rigid_groups=(), weights=None, radii=None, workers=1):
     """Every frame's joints fitted into its hull and silhouettes, each frame on its own.
 
@@ -584,8 +567,6 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
     volumes : sequence of FrameShape or of (occupancy (nx, ny, nz) bool, origin (3,), voxel_size)
         Each frame's hull, and its silhouettes when a FrameShape has cameras
         (loaded one at a time: a lazy sequence is fine).
-    end_targets : (F, J, 3) float64, optional
-        Points joints should reach per frame (NaN: none).
     observed : (F, J) bool, optional
         Frames whose own data show each joint's branch (for :func:`link_radii`).
     rigid_groups : sequence of sequence of int
@@ -627,6 +608,6 @@ def fit_volumes(positions, parents, lengths, volumes, *, end_targets=None, obser
             for b in group[i + 1:]:
                 d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
                 pairs.append((a, b, float(np.median(d))))
-    task = (positions, parents, lengths, volumes, end_targets, radii, pairs, weights)
+    task = (positions, parents, lengths, volumes, radii, pairs, weights)
     out = np.stack(map_frames(_fit_one, task, range(len(positions)), workers=workers))
     return impose_lengths(out, parents, lengths), radii

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-__all__ = ['smooth_tracks', 'smooth_observed', 'interp_invalid', 'median_lengths']
+__all__ = ['smooth_tracks', 'interp_invalid', 'median_lengths']
 
 
 def smooth_tracks(tracks, *, window, order=2):
@@ -32,40 +32,6 @@ def smooth_tracks(tracks, *, window, order=2):
     if window < 3 or window > len(tracks) or order >= window:
         return tracks.copy()
     return savgol_filter(tracks, window, order, axis=0, mode="interp")
-
-
-def smooth_observed(tracks, observed, *, window, order=2):
-    """:func:`smooth_tracks` of a track seen only in some frames; the others stay NaN.
-
-    Parameters
-    ----------
-    tracks : (F, ...) float64
-        NaN (or anything) in the frames not observed.
-    observed : (F,) bool
-    window : int
-    order : int
-
-    Returns
-    -------
-    (F, ...) float64
-        Smoothed in the observed frames, NaN in the others. The gaps are
-        filled by linear interpolation for the smoothing only; with fewer
-        than two observed frames the observed ones are returned unchanged.
-
-    Examples
-    --------
-    >>> t = 2.0 * np.arange(7.0)[:, None]
-    >>> seen = np.array([1, 1, 0, 1, 1, 1, 1], bool)
-    >>> (smooth_observed(np.where(seen[:, None], t, np.nan), seen, window=5).ravel().round(6) + 0.0).tolist()
-    [0.0, 2.0, nan, 6.0, 8.0, 10.0, 12.0]
-    """
-    tracks = np.asarray(tracks, dtype=np.float64)
-    observed = np.asarray(observed, dtype=bool)
-    shape = (len(tracks),) + (1,) * (tracks.ndim - 1)
-    if np.count_nonzero(observed) < 2:
-        return np.where(observed.reshape(shape), tracks, np.nan)
-    filled = interp_invalid(tracks, observed)
-    return np.where(observed.reshape(shape), smooth_tracks(filled, window=window, order=order), np.nan)
 
 
 def interp_invalid(x, valid):
