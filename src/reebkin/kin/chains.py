@@ -33,14 +33,14 @@ from ..errors import ReebkinError
 from .bodyparts import FIVE, LIMB_LINKS, LIMB_NAMES, LIMBS, SPINE_NAMES, SPINE_SHARES, limb_kind
 from .chainrefine import refine_chains
 from .endlabels import LABEL_DISTANCE_M, neighbour_labels
-from .framegraph import (BRANCH_RATIO, branch_paths, frame_branches, label_ends, own_branches,
-                         pick_polylines, tree_paths)
+from .framegraph import (branch_paths, frame_branches, label_ends, own_branches, pick_polylines,
+                         tree_paths)
 from .ik import ik_chain, rechain, two_link_ik
 from .laterality import SWAP_ARMS, chirality_votes, facing_from_branches
 from .limbroots import (LINE_PRIOR_WEIGHT, mirror_roots, nearest_point_to_lines, proximal_lines,
                         root_prior)
 from .linklengths import pooled_lengths, share_sides, split_arm
-from .narrowing import HAND_REACH_M, hand_link, own_wrist_arc, wrist_arc
+from .narrowing import hand_link, own_wrist_arc, wrist_arc
 from .polyline import arc_length, arc_point, compass_walk, corners
 from .refine import RefineWeights
 from .rigid import to_local, to_world, unit

@@ -19,8 +19,9 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
   (walk Edist 21.4 mm without it, 27.5 mm with it), and without it the
   frames are fitted independently, in parallel. Nor is a branch's end
   joint drawn to the end node of the frame's own Reeb graph: the chains
-  solution already reaches it, and such a term, at any weight tried, only
-  raised the error (its weight 0.3 -> 0 took the walk from 22.7 to 20.8 mm).
+  solution already reaches it, and such a term raised the mean Edist of the
+  development datasets at every weight tried, 0.04-0.6 (0.3 -> 0 took the
+  walk from 22.7 to 20.8 mm).
 
 The thickness of each link is learnt from the data: the median depth of its
 bone inside the hulls over the frames whose own graph shows its branch.

@@ -90,10 +90,11 @@ class SilhouetteField:
         self._size = size
         self._R = np.array([c.R for c in self.cameras], dtype=np.float64).reshape(-1, 3, 3)
         self._t = np.array([c.t for c in self.cameras], dtype=np.float64).reshape(-1, 3)
-        self._f = np.array([[c.K[0, 0], c.K[1, 1]] for c in self.cameras],
-                           dtype=np.float64).reshape(-1, 2)
         self._K = np.array([c.K for c in self.cameras], dtype=np.float64).reshape(-1, 3, 3)
         self._dist = np.array([c.dist for c in self.cameras], dtype=np.float64).reshape(-1, 5)
+        self._f = self._K[:, [0, 1], [0, 1]]                                   # (fx, fy)
+        # A pixel distance d at depth z is d z / focal metres across the ray.
+        self._focal = 0.5 * (self._f[:, 0] + self._f[:, 1])
 
     def __len__(self):
         return len(self.cameras)
@@ -126,8 +127,7 @@ class SilhouetteField:
             return np.zeros((n, c))
         uc, vc, off_u, off_v, z, ahead = self._located(points)
         d_px = self._lookup(uc, vc) + np.hypot(off_u, off_v)
-        return np.where(ahead, d_px * z / (0.5 * (self._f[:, 0, None] + self._f[:, 1, None])),
-                        0.0).T
+        return np.where(ahead, d_px * z / self._focal[:, None], 0.0).T
 
     def __call__(self, points):
         """Distances (n, C) in metres and their gradients (n, C, 3) at `points` (n, 3).
@@ -153,7 +153,7 @@ class SilhouetteField:
         du = np.where(beyond, du + off_u / np.maximum(off, 1e-12), du)
         dv = np.where(beyond, dv + off_v / np.maximum(off, 1e-12), dv)
         fx, fy = self._f[:, 0, None], self._f[:, 1, None]
-        focal = 0.5 * (fx + fy)
+        focal = self._focal[:, None]
         xc = np.einsum("cij,nj->cni", self._R, points) + self._t[:, None]
         # d(u, v)/d x_cam of the pinhole, then d x_cam / d X = R.
         g_cam = np.zeros((c, n, 3))
