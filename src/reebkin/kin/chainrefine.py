@@ -12,7 +12,7 @@ from .bodyparts import FIVE, rigid_groups
 from .parallel import map_frames
 from .polyline import RESAMPLE_M, resample
 from .refine import refine_frame
-from .tracks import median_lengths, smooth_tracks
+from .tracks import median_lengths, median_pair_distances, smooth_tracks
 
 __all__ = ['refine_chains']
 
@@ -30,13 +30,8 @@ def refine_chains(positions, parents, names, branches, polylines, have, smooth_w
     """
     index = {n: j for j, n in enumerate(names)}
     lengths = median_lengths(positions, parents)
-    rigid = []
-    for group in rigid_groups(spine_names):
-        members = [index[n] for n in group if n in index]
-        for i, a in enumerate(members):
-            for b in members[i + 1:]:
-                d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
-                rigid.append((a, b, float(np.median(d))))
+    rigid = median_pair_distances(positions, [[index[n] for n in group if n in index]
+                                              for group in rigid_groups(spine_names)])
     # A limb's root hangs from the trunk by a link inside the body: no branch point lies on it.
     roots = {j for j, n in enumerate(names) if n.endswith(("_shoulder", "_hip"))}
     bones = {"trunk": [index[n] for n in (*spine_names, "neck")]}

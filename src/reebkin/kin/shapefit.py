@@ -39,6 +39,7 @@ from .articulation import impose_lengths
 from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
 from .parallel import map_frames
 from .silhouettefield import SilhouetteField
+from .tracks import median_pair_distances
 
 __all__ = ["ShapeFitWeights", "FrameShape", "VolumeField", "link_radii", "fit_frame",
            "fit_volumes"]
@@ -602,13 +603,7 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
         raise ValueError(f"{len(volumes)} volume(s) for {len(positions)} frame(s)")
     if radii is None:
         radii = link_radii(positions, parents, volumes, observed=observed, workers=workers)
-    pairs = []
-    for group in rigid_groups:
-        group = list(group)
-        for i, a in enumerate(group):
-            for b in group[i + 1:]:
-                d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
-                pairs.append((a, b, float(np.median(d))))
+    pairs = median_pair_distances(positions, rigid_groups)
     task = (positions, parents, lengths, volumes, radii, pairs, weights)
     out = np.stack(map_frames(_fit_one, task, range(len(positions)), workers=workers))
     return impose_lengths(out, parents, lengths), radii

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-__all__ = ['smooth_tracks', 'interp_invalid', 'median_lengths']
+__all__ = ['smooth_tracks', 'interp_invalid', 'median_lengths', 'median_pair_distances']
 
 
 def smooth_tracks(tracks, *, window, order=2):
@@ -52,3 +52,34 @@ def median_lengths(positions, parents):
         out[j] = float(np.median(np.linalg.norm(positions[:, j] - positions[:, parents[j]],
                                                 axis=1)))
     return out
+
+
+def median_pair_distances(positions, groups):
+    """Every pair of joints within each group and their median distance over the frames.
+
+    Parameters
+    ----------
+    positions : (F, J, 3) float64
+    groups : sequence of sequence of int
+        Joints kept at fixed mutual distances (a rigid group: the pelvis's,
+        the thorax's joints).
+
+    Returns
+    -------
+    list of (int, int, float)
+        ``(a, b, d)`` for each pair ``a`` before ``b`` in a group, in order.
+
+    Examples
+    --------
+    >>> x = np.zeros((3, 3, 3)); x[:, 1, 0] = [1.0, 2.0, 4.0]; x[:, 2, 1] = 1.0
+    >>> [(a, b, round(d, 3)) for a, b, d in median_pair_distances(x, [[0, 1, 2]])]
+    [(0, 1, 2.0), (0, 2, 1.0), (1, 2, 2.236)]
+    """
+    pairs = []
+    for group in groups:
+        group = list(group)
+        for i, a in enumerate(group):
+            for b in group[i + 1:]:
+                d = np.linalg.norm(positions[:, a] - positions[:, b], axis=1)
+                pairs.append((a, b, float(np.median(d))))
+    return pairs
