@@ -35,20 +35,6 @@ def _field():
     return VolumeField(occ, origin, VOXEL)
 
 
-def test_volume_field_signed_distance_of_a_capsule():
-    field = _field()
-    d, g = field(np.array([[0.35, 0.15, 0.15], [0.35, 0.15, 0.2], [0.35, 0.15, 0.35]]))
-    # Centre: about one radius deep; 5 cm above the axis: on the surface; 20 cm: 15 cm out.
-    np.testing.assert_allclose(d, [-0.05, 0.0, 0.15], atol=0.011)
-    np.testing.assert_allclose(g[2], [0, 0, 1], atol=0.05)
-
-
-def test_volume_field_outside_the_grid_adds_the_distance_to_it():
-    field = _field()
-    near, _ = field(np.array([[0.35, 0.15, 2.0]]))
-    assert near[0] > 1.7
-
-
 def test_two_link_arm_started_bent_and_outside_comes_inside():
     field = _field()
     start = np.array([[0.12, 0.15, 0.15], [0.3, 0.15, 0.33], [0.45, 0.15, 0.45]])

@@ -69,5 +69,6 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
     "narrowing": ["wrist_arc"],
     "refine": ["RefineWeights", "refine_frame"],
     "articulation": ["impose_lengths"],
-    "shapefit": ["ShapeFitWeights", "VolumeField", "fit_frame", "fit_volumes", "link_radii"],
+    "shapefit": ["ShapeFitWeights", "fit_frame", "fit_volumes", "link_radii"],
+    "volumefield": ["VolumeField"],
 })
