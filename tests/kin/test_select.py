@@ -4,22 +4,27 @@ import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
-from reebkin.kin.select import (Intervals, SelectParams, centrality, choose_intervals,
-                                load_intervals, qualify, save_intervals, strict_failure)
+from reebkin.kin.select import (FEET_WEIGHT, Intervals, SelectParams, centrality,
+                                choose_intervals, feet_apart, load_intervals, qualify,
+                                save_intervals, strict_failure)
 from reebkin.reeb.graph import ReebLevel
 
 
-def level(n, edges):
-    """A level with `n` nodes on a line and the given edges."""
+def level(n, edges, height=None):
+    """A level with `n` nodes on a line and the given edges; by default each node lower than the last."""
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    y = -np.arange(n, dtype=float) if height is None else np.asarray(height, dtype=float)
     return ReebLevel(interval=np.arange(n, dtype=np.int64), mu_range=np.zeros((n, 2)),
-                     centroid=np.c_[np.arange(n), np.zeros((n, 2))].astype(float),
+                     centroid=np.c_[np.arange(n), y, np.zeros(n)].astype(float),
                      area=np.full(n, 1.0 / max(n, 1)), mu_length=np.full(n, 1.0 / max(n, 1)),
                      parent=np.full(n, -1, np.int64), edges=e, attributes={})
 
 
 def chains(hub_edges, n_hub, arms, length=3):
-    """Hub graph plus chains of `length` degree-2 nodes ending at end-points, hooked to hub nodes."""
+    """Hub graph plus chains of `length` degree-2 nodes ending at end-points, hooked to hub nodes.
+
+    The chains' nodes are numbered in the order of `arms`, so the last chains end lowest.
+    """
     edges = [tuple(e) for e in hub_edges]
     n = n_hub
     for hub in arms:
@@ -45,6 +50,32 @@ def test_human_like_graphs_qualify(lv, degrees):
     q = qualify(lv)
     assert q.qualifies and q.reason == "ok" and q.score == 0.0
     assert q.n_end == 5 and q.branch_degrees == degrees and q.n_loops == 0
+
+
+@pytest.mark.parametrize("lv", [FOUR_THREE, THREE_3])
+def test_feet_joined_with_another_end_point_score_but_qualify(lv):
+    # The lowest two end-points made the second and third chains' (on the head's and arms'
+    # hubs): a hand below a foot, or merged legs whose fifth end is a second tip of a hand.
+    ends = np.flatnonzero(np.bincount(lv.edges.ravel(), minlength=lv.n_nodes) == 1)
+    y = np.zeros(lv.n_nodes)
+    y[ends[1:3]] = -1.0
+    q = qualify(level(lv.n_nodes, lv.edges, height=y))
+    assert q.qualifies and q.reason == "ok" and not q.feet_apart and q.score == FEET_WEIGHT
+    assert feet_apart(lv) and qualify(lv).feet_apart
+
+
+@pytest.mark.parametrize("lv, apart", [(STAR, True), (PATH, False), (level(0, []), False),
+                                       (level(1, []), False)])
+def test_feet_apart_edge_cases(lv, apart):
+    assert feet_apart(lv) is apart
+
+
+def test_feet_weight_picks_the_frame_whose_feet_are_apart():
+    joined = qualify(level(FOUR_THREE.n_nodes, FOUR_THREE.edges, height=np.zeros(FOUR_THREE.n_nodes)))
+    quals = [joined, qualify(FOUR_THREE), joined]
+    iv = choose_intervals(np.arange(3), [q.qualifies for q in quals], [q.score for q in quals],
+                          params=SelectParams(interval_size=3, overlap=1))
+    assert iv.model_frame.tolist() == [1]
 
 
 def test_star_needs_accept_star():

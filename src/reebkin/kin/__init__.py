@@ -50,7 +50,7 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
     "deform": ["DeformParams", "DeformResult", "Deformer", "FitResult", "deform", "fit_interval",
                "level_of", "spring_pairs"],
     "select": ["Intervals", "Qualification", "SelectParams", "centrality", "choose_intervals",
-               "load_intervals", "qualify", "save_intervals", "strict_failure"],
+               "feet_apart", "load_intervals", "qualify", "save_intervals", "strict_failure"],
     "integrate": ["IntegrateParams", "KinematicStructure", "bvh_pose", "choose_branches",
                   "export_bvh", "fk_deviation", "integrate_structures", "write_joints_table",
                   "write_structure_json"],

@@ -2,7 +2,10 @@
 
 A Reeb graph is a good initial model when, after collapsing chains of
 degree-2 nodes, it has five end-points, no loop, and either two branch points
-of degrees four and three or three branch points of degree three. The fitting
+of degrees four and three or three branch points of degree three. Among the
+frames that qualify, those whose two lowest end-points (the feet of the
+labelling, :func:`reebkin.kin.branchlabels.label_branches`) hang from one
+branch point of their own are preferred. The fitting
 intervals cover every frame, neighbouring intervals overlap, and each
 interval holds its initial-model frame.
 """
@@ -13,10 +16,10 @@ import logging
 import numpy as np
 from ..errors import ReebkinError
 from ..params import param
-from ..reeb.graph import topology
+from ..reeb.graph import collapse_chains, topology
 
-__all__ = ["SelectParams", "Qualification", "Intervals", "qualify", "choose_intervals", "centrality",
-           "strict_failure", "save_intervals", "load_intervals"]
+__all__ = ["SelectParams", "Qualification", "Intervals", "qualify", "feet_apart",
+           "choose_intervals", "centrality", "strict_failure", "save_intervals", "load_intervals"]
 
 log = logging.getLogger(__name__)
 
@@ -30,6 +33,10 @@ STAR_PATTERN = (5,)
 LOOP_WEIGHT = 2.0
 #: Score weight of each connected component beyond the first.
 COMPONENT_WEIGHT = 2.0
+#: Score weight of a graph whose two lowest end-points do not hang from one branch point of
+#: their own (merged legs whose fifth end-point is a second tip of a hand): as much as a stray
+#: end-point, so a window takes a frame whose feet are apart when it has one.
+FEET_WEIGHT = 1.0
 #: Penalty (in units of the interval half-width) of a model frame far from its window centre.
 SPREAD_WEIGHT = 0.5
 
@@ -69,7 +76,11 @@ class Qualification:
         ``name:observed!=wanted`` (names: end_points, branch_points, loops,
         components, empty).
     score : float
-        Distance to the conditions, 0 when they hold.
+        Distance to the conditions; when they hold, 0 with the feet apart and
+        ``FEET_WEIGHT`` without.
+    feet_apart : bool
+        The two lowest end-points hang from one branch point that holds no
+        other end-point (or from the single junction of a five-way star).
     """
 
     qualifies: bool
@@ -78,6 +89,7 @@ class Qualification:
     n_loops: int
     reason: str
     score: float
+    feet_apart: bool = True
 
     @property
     def failed(self):
@@ -142,8 +154,10 @@ def qualify(level, *, params=None):
     (:func:`reebkin.reeb.graph.topology`), so they are read off the level
     directly. The score
     sums ``|n_end - 5|``, the smallest degree difference to an allowed branch
-    pattern, ``LOOP_WEIGHT`` per loop and ``COMPONENT_WEIGHT`` per extra
-    component; it ranks frames when none qualifies.
+    pattern, ``LOOP_WEIGHT`` per loop, ``COMPONENT_WEIGHT`` per extra
+    component; it ranks frames when none qualifies. A qualifying frame whose
+    feet are not apart (:func:`feet_apart`) scores ``FEET_WEIGHT``, which
+    ranks the qualifying frames of a window (:func:`choose_intervals`).
 
     Examples
     --------
@@ -169,10 +183,64 @@ def qualify(level, *, params=None):
         failed.append(f"loops:{topo.n_loops}!=0")
     if topo.n_components != 1:
         failed.append(f"components:{topo.n_components}!=1")
+    apart = feet_apart(level)
     score = (abs(topo.n_end - N_END) + _branch_distance(list(topo.branch_degrees), patterns)
-             + LOOP_WEIGHT * topo.n_loops + COMPONENT_WEIGHT * (topo.n_components - 1))
+             + LOOP_WEIGHT * topo.n_loops + COMPONENT_WEIGHT * (topo.n_components - 1)
+             + (FEET_WEIGHT if not failed and not apart else 0.0))
     return Qualification(not failed, topo.n_end, topo.branch_degrees, topo.n_loops,
-                         ";".join(failed) if failed else "ok", float(score))
+                         ";".join(failed) if failed else "ok", float(score), apart)
+
+
+def feet_apart(level):
+    """Whether the two lowest end-points hang from one branch point of their own.
+
+    Parameters
+    ----------
+    level : ReebLevel
+
+    Returns
+    -------
+    bool
+        True when the two end-points lowest in height (Y) meet at one branch
+        point, after collapsing chains of degree-2 nodes, and no other
+        end-point hangs from it, or it is the single junction of a five-way
+        star; False otherwise, and with fewer than two end-points.
+
+    Notes
+    -----
+    In both patterns of condition (ii) the legs leave the pelvis junction
+    together, alone: (4, 3) holds the head and the arms at the four-way node
+    and the feet at the three-way one. Loose clothes merge the legs into one
+    branch; a graph that still shows five end-points then has a second tip
+    elsewhere (a hand's fingers, the rope), and the labelling, which names the
+    two lowest end-points the feet, would call one of them a leg.
+
+    Examples
+    --------
+    >>> from reebkin.reeb.graph import _toy_level
+    >>> lv = _toy_level(8, [[0, 1], [1, 2], [1, 3], [1, 4], [4, 5], [4, 6], [6, 7]])
+    >>> y = np.array([0.8, 0.6, 1.0, 0.7, 0.4, 0.0, 0.2, 0.0])
+    >>> feet_apart(dataclasses.replace(lv, centroid=np.c_[np.zeros(8), y, np.zeros(8)]))
+    True
+    >>> y[3] = -0.1   # a hand below a foot: the lowest two meet at no pelvis of their own
+    >>> feet_apart(dataclasses.replace(lv, centroid=np.c_[np.zeros(8), y, np.zeros(8)]))
+    False
+    """
+    collapsed = collapse_chains(level)
+    edges = np.asarray(collapsed.edges, dtype=np.int64).reshape(-1, 2)
+    if len(edges) == 0:
+        return False
+    deg = np.bincount(edges.ravel(), minlength=level.n_nodes)
+    ends = np.flatnonzero(deg == 1)
+    if len(ends) < 2:
+        return False
+    hub = {int(e): int(edges[r, 1 - c]) for e in ends
+           for r, c in zip(*np.nonzero(edges == e))}
+    low = ends[np.argsort(np.asarray(level.centroid)[ends, 1], kind="stable")[:2]]
+    joint = hub[int(low[0])]
+    if joint != hub[int(low[1])] or deg[joint] < 3:
+        return False
+    return bool(deg[joint] == 5 or sum(hub[int(e)] == joint for e in ends) == 2)
 
 
 def centrality(frames, candidates, sim, *, radius):

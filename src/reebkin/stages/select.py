@@ -20,7 +20,7 @@ __all__ = ["add_arguments", "run"]
 log = logging.getLogger(__name__)
 
 _QUALIFY_COLUMNS = ("frame", "level", "n_end", "branch_degrees", "n_loops", "qualifies", "reason",
-                    "score", "centrality")
+                    "score", "centrality", "feet_apart")
 
 
 def add_arguments(parser):
@@ -64,7 +64,7 @@ def run(args):
         rows.append("\t".join([str(f), str(lvl), str(q.n_end),
                                "(" + ",".join(map(str, q.branch_degrees)) + ")", str(q.n_loops),
                                "true" if q.qualifies else "false", q.reason, f"{q.score:g}",
-                               f"{c:.6f}"]))
+                               f"{c:.6f}", "true" if q.feet_apart else "false"]))
     write_text(args.qualify, "\n".join(rows) + "\n")
     model_level = [levels[int(np.flatnonzero(frames == m)[0])] for m in intervals.model_frame]
     save_intervals(args.output, intervals, level=np.array(model_level, dtype=np.int64))
