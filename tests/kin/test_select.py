@@ -1,5 +1,7 @@
 """Tests of reebkin.kin.select: Sec 2.3 conditions, fitting intervals, intervals.tsv."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -62,6 +64,19 @@ def test_feet_joined_with_another_end_point_score_but_qualify(lv):
     q = qualify(level(lv.n_nodes, lv.edges, height=y))
     assert q.qualifies and q.reason == "ok" and not q.feet_apart and q.score == FEET_WEIGHT
     assert feet_apart(lv) and qualify(lv).feet_apart
+
+
+def test_feet_of_unlike_lengths_are_not_apart():
+    # A three-way junction holding two end-points alone (the head and an arm hang from the one
+    # above it), one end twice as far along its branch as the other: a merged leg column and
+    # a hand hanging from the shoulders, not two legs.
+    x = np.array([0.0, 0.0, 0.0, 0.4, 0.2, 0.2, 0.0])
+    y = np.array([0.6, 1.0, 1.4, 0.9, 0.5, 0.3, -0.3])
+    edges = [[0, 1], [1, 2], [1, 3], [0, 4], [4, 5], [0, 6]]
+    lv = level(7, edges, height=y)
+    assert not feet_apart(dataclasses.replace(lv, centroid=np.c_[x, y, np.zeros(7)]))
+    y[4:6] = [0.3, -0.1]      # the second branch as long as the first: two legs
+    assert feet_apart(dataclasses.replace(lv, centroid=np.c_[x, y, np.zeros(7)]))
 
 
 @pytest.mark.parametrize("lv, apart", [(STAR, True), (PATH, False), (level(0, []), False),

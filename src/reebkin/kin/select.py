@@ -37,6 +37,10 @@ COMPONENT_WEIGHT = 2.0
 #: their own (merged legs whose fifth end-point is a second tip of a hand): as much as a stray
 #: end-point, so a window takes a frame whose feet are apart when it has one.
 FEET_WEIGHT = 1.0
+#: Least ratio of the shorter foot branch's path length to the longer one's, from their branch
+#: point: the legs are one length, bent or not (a bend moves the Reeb nodes little along a
+#: limb); a hand's branch beside a merged leg column from the shoulders is about half of it.
+LEG_RATIO = 0.6
 #: Penalty (in units of the interval half-width) of a model frame far from its window centre.
 SPREAD_WEIGHT = 0.5
 
@@ -202,9 +206,10 @@ def feet_apart(level):
     -------
     bool
         True when the two end-points lowest in height (Y) meet at one branch
-        point, after collapsing chains of degree-2 nodes, and no other
-        end-point hangs from it, or it is the single junction of a five-way
-        star; False otherwise, and with fewer than two end-points.
+        point, after collapsing chains of degree-2 nodes, their paths to it
+        (through the node centroids) are alike in length (:data:`LEG_RATIO`),
+        and no other end-point hangs from it, or it is the single junction of
+        a five-way star; False otherwise, and with fewer than two end-points.
 
     Notes
     -----
@@ -234,11 +239,19 @@ def feet_apart(level):
     ends = np.flatnonzero(deg == 1)
     if len(ends) < 2:
         return False
-    hub = {int(e): int(edges[r, 1 - c]) for e in ends
-           for r, c in zip(*np.nonzero(edges == e))}
-    low = ends[np.argsort(np.asarray(level.centroid)[ends, 1], kind="stable")[:2]]
-    joint = hub[int(low[0])]
-    if joint != hub[int(low[1])] or deg[joint] < 3:
+    centroid = np.asarray(level.centroid, dtype=np.float64)
+    hub, reach = {}, {}
+    for (a, b), path in zip(edges.tolist(), collapsed.paths):
+        for e, other in ((a, b), (b, a)):
+            if deg[e] == 1:
+                hub[e] = other
+                reach[e] = float(np.linalg.norm(np.diff(centroid[path], axis=0), axis=1).sum())
+    low = [int(e) for e in ends[np.argsort(centroid[ends, 1], kind="stable")[:2]]]
+    joint = hub[low[0]]
+    if joint != hub[low[1]] or deg[joint] < 3:
+        return False
+    legs = sorted(reach[e] for e in low)
+    if legs[0] < LEG_RATIO * legs[1]:
         return False
     return bool(deg[joint] == 5 or sum(hub[int(e)] == joint for e in ends) == 2)
 
