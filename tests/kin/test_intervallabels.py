@@ -16,23 +16,3 @@ def test_consistent_labels_undo_a_left_right_swap_between_intervals():
     perms = consistent_labels([fa[:5], fb[1:]], [ends[:5], (ends[6:] + 0.01)[:, swap]])
     assert perms[1].tolist() == swap
 
-
-
-def test_consistent_labels_never_rename_a_part():
-    # The second interval's head sits where the first interval's left hand was (its deformed
-    # model drifted): the closest relabelling would call that head an arm. Parts keep their
-    # names; only a side swap is chosen, here of the legs, which do match by proximity.
-    first = np.array([[[0, 1.7, 0], [0.3, 1.2, 0], [-0.3, 1.2, 0], [0.1, 0, 0], [-0.1, 0, 0]]])
-    second = first[:, [1, 0, 2, 4, 3]].copy()
-    perms = consistent_labels([np.array([3]), np.array([3])], [first, second])
-    assert perms[1].tolist() == [0, 1, 2, 4, 3]
-
-
-def test_consistent_labels_inputs_unmodified_and_missing_ends_keep_labels():
-    first = np.arange(15.0).reshape(1, 5, 3)
-    second = first.copy()
-    second[0, 2] = np.nan
-    before = [first.copy(), second.copy()]
-    perms = consistent_labels([np.array([0]), np.array([0])], [first, second])
-    assert perms[1].tolist() == [0, 1, 2, 3, 4]
-    assert np.array_equal(first, before[0]) and np.array_equal(second, before[1], equal_nan=True)

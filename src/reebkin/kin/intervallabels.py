@@ -12,14 +12,11 @@ from .bodyparts import FIVE, end_joint
 from .carry import _reference
 from .laterality import is_mirrored
 
-__all__ = ["TRAVEL_AGREEMENT_DEG", "LATERAL_PERMUTATIONS", "end_tracks", "consistent_labels", "travel_facing"]
+__all__ = ["TRAVEL_AGREEMENT_DEG", "end_tracks", "consistent_labels", "travel_facing"]
 
 # Intervals whose travel directions agree within this angle (deg) walk straight: their travel
 # gives the facing of method 'chains'; otherwise the body's own left-right spread does.
 TRAVEL_AGREEMENT_DEG = 30.0
-#: The relabellings :func:`consistent_labels` chooses from: each interval's own geometry tells
-#: the head, the arms and the legs apart (by height); only left and right are ambiguous.
-LATERAL_PERMUTATIONS = ((0, 1, 2, 3, 4), (0, 2, 1, 3, 4), (0, 1, 2, 4, 3), (0, 2, 1, 4, 3))
 
 
 def end_tracks(structures):
@@ -62,24 +59,20 @@ def consistent_labels(frames_list, tracks):
 
     Notes
     -----
-    Each interval labels its branches on its own: the head, the hands and the
-    feet by their heights over the interval, left from right by its travel
-    (:func:`reebkin.kin.branchlabels.label_branches`). A dancer who turns, or
-    stands still, may get left and right swapped between intervals. Sec 2.5
-    joins intervals by proximity where they overlap: each interval takes the
-    left-right relabelling (:data:`LATERAL_PERMUTATIONS`) of least summed
-    distance to the previous one over the shared frames (the closest pair
-    when none). Proximity does not rename a part: an interval whose deformed
-    model drifts in the overlap (a real capture's merged legs) would pass a
-    leg's name to a hand, and every later interval would follow it.
+    Each interval labels its branches on its own (left from right by its
+    travel); a dancer who turns, or stands still, may get them swapped or
+    mixed between intervals. Sec 2.5 joins intervals by proximity where they
+    overlap: each interval takes the permutation of least summed distance to
+    the previous one over the shared frames (the closest pair when none).
 
     Examples
     --------
-    >>> t0 = np.arange(15.0).reshape(1, 5, 3); t1 = t0[:, [0, 2, 1, 4, 3]]
+    >>> t0 = np.arange(15.0).reshape(1, 5, 3); t1 = t0[:, [1, 0, 2, 3, 4]]
     >>> [p.tolist() for p in consistent_labels([np.array([0]), np.array([0])], [t0, t1])]
-    [[0, 1, 2, 3, 4], [0, 2, 1, 4, 3]]
+    [[0, 1, 2, 3, 4], [1, 0, 2, 3, 4]]
     """
-    options = np.array(LATERAL_PERMUTATIONS, dtype=np.int64)
+    from scipy.optimize import linear_sum_assignment
+
     perms = [np.arange(5)]
     for k in range(1, len(tracks)):
         prev = tracks[k - 1][:, perms[-1]]
@@ -95,8 +88,10 @@ def consistent_labels(frames_list, tracks):
         if not np.all(np.isfinite(cost)):
             perms.append(np.arange(5))
             continue
-        total = cost[np.arange(5)[None], options].sum(axis=1)
-        perms.append(options[int(np.argmin(total))].copy())
+        rows, cols = linear_sum_assignment(cost)
+        perm = np.empty(5, dtype=np.int64)
+        perm[rows] = cols
+        perms.append(perm)
     return perms
 
 
