@@ -12,7 +12,8 @@ from .bodyparts import FIVE, end_joint
 from .carry import _reference
 from .laterality import is_mirrored
 
-__all__ = ["TRAVEL_AGREEMENT_DEG", "end_tracks", "consistent_labels", "travel_facing"]
+__all__ = ["TRAVEL_AGREEMENT_DEG", "end_tracks", "consistent_labels", "certain_parts",
+           "travel_facing"]
 
 # Intervals whose travel directions agree within this angle (deg) walk straight: their travel
 # gives the facing of method 'chains'; otherwise the body's own left-right spread does.
@@ -64,6 +65,12 @@ def consistent_labels(frames_list, tracks):
     mixed between intervals. Sec 2.5 joins intervals by proximity where they
     overlap: each interval takes the permutation of least summed distance to
     the previous one over the shared frames (the closest pair when none).
+    Proximity does not rename a part whose name the interval's own heights
+    prove (:func:`certain_parts`): a head that is the highest end in every
+    frame stays the head, legs below both hands in every frame stay legs.
+    The deformed models drift most at the intervals' ends, where they
+    overlap: on a real capture in loose clothes proximity renamed such a head
+    an arm, and every later interval followed.
 
     Examples
     --------
@@ -88,11 +95,51 @@ def consistent_labels(frames_list, tracks):
         if not np.all(np.isfinite(cost)):
             perms.append(np.arange(5))
             continue
+        head, legs = certain_parts(tracks[k])
+        # Forbidden pairs cost more than any allowed assignment (identity stays allowed).
+        forbid = 10.0 * (cost.sum() + 1.0)
+        if head:
+            cost[0, 1:] = cost[1:, 0] = forbid
+        if legs:
+            cost[np.ix_([3, 4], [0, 1, 2])] = cost[np.ix_([0, 1, 2], [3, 4])] = forbid
         rows, cols = linear_sum_assignment(cost)
         perm = np.empty(5, dtype=np.int64)
         perm[rows] = cols
         perms.append(perm)
     return perms
+
+
+def certain_parts(track):
+    """Whether an interval's own heights prove its head and its legs.
+
+    Parameters
+    ----------
+    track : (T, 5, 3) float64
+        The interval's end-points in the order of :data:`FIVE` (NaN: absent).
+
+    Returns
+    -------
+    head, legs : bool
+        The head end is higher (Y) than the other four in every frame that
+        shows all five; the two leg ends are lower than both hand ends in
+        every such frame. Both False when no frame shows all five.
+
+    Examples
+    --------
+    >>> t = np.zeros((2, 5, 3)); t[:, :, 1] = [1.7, 1.2, 1.3, 0.1, 0.0]
+    >>> certain_parts(t)
+    (True, True)
+    >>> t[1, 1, 1] = 1.9    # a hand raised over the head in one frame
+    >>> certain_parts(t)
+    (False, True)
+    """
+    y = np.asarray(track, dtype=np.float64)[:, :, 1]
+    y = y[np.all(np.isfinite(y), axis=1)]
+    if len(y) == 0:
+        return False, False
+    head = bool(np.all(y[:, 0] > y[:, 1:].max(axis=1)))
+    legs = bool(np.all(y[:, 3:].max(axis=1) < y[:, 1:3].min(axis=1)))
+    return head, legs
 
 
 def travel_facing(structures, perms, frames):
