@@ -176,7 +176,8 @@ def qualify(level, *, params=None):
     topo = topology(level)
     patterns = BRANCH_PATTERNS + ((STAR_PATTERN,) if params.accept_star else ())
     if topo.n_nodes == 0:
-        return Qualification(False, 0, (), 0, "empty:0!=nodes", float(N_END + 3 + LOOP_WEIGHT))
+        return Qualification(False, 0, (), 0, "empty:0!=nodes", float(N_END + 3 + LOOP_WEIGHT),
+                             False)
     failed = []
     if topo.n_end != N_END:
         failed.append(f"end_points:{topo.n_end}!={N_END}")

@@ -72,5 +72,7 @@ def run(args):
         log.info("interval %03d: model %d (%s), frames %d-%d", k, intervals.model_frame[k],
                  "qualifies" if intervals.model_qualifies[k] else "closest, does not qualify",
                  intervals.start[k], intervals.stop[k])
-    log.info("select: %d of %d frames qualify, %d intervals, %d SIM calls, %.2f s", int(ok.sum()),
-             len(frames), len(intervals.model_frame), sim.n_calls, time.perf_counter() - start)
+    apart = sum(q.qualifies and q.feet_apart for q in quals)
+    log.info("select: %d of %d frames qualify (%d with the feet apart), %d intervals, %d SIM "
+             "calls, %.2f s", int(ok.sum()), len(frames), apart, len(intervals.model_frame),
+             sim.n_calls, time.perf_counter() - start)
