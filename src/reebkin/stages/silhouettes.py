@@ -19,6 +19,14 @@ __all__ = ["add_arguments", "run", "add_studio_arguments", "studio_of"]
 
 log = logging.getLogger(__name__)
 
+# Each mask is written once and read three times (hull, the integration's silhouette term,
+# quality). zlib level 1 without PNG row filters decodes a 640x480 mask in 0.26 ms against
+# 1.4 ms for OpenCV's default (RLE strategy, sub filter), and encodes no slower (0.5 ms
+# against 0.7; OpenCV 5.1). PNG is lossless: the pixels read back are the same. An OpenCV
+# without the filter flag keeps its defaults (a level alone encodes 3x slower).
+_PNG_PARAMS = ([cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE]
+               if hasattr(cv2, "IMWRITE_PNG_FILTER") else [])
+
 
 def add_studio_arguments(parser, *, required=True):
     """Register ``--dataset DIR`` and ``--studio-manifest FILE`` (how every stage names a studio)."""
@@ -71,7 +79,7 @@ def run(args):
                         "decides)", args.camera, frame)
         out = Path(args.output.format(frame=f"{frame:06d}", camera=args.camera))
         with atomic_path(out) as tmp:
-            if not cv2.imwrite(str(tmp), mask):
+            if not cv2.imwrite(str(tmp), mask, _PNG_PARAMS):
                 raise ReebkinError(f"{out}: cannot be written; check the output directory")
         progress.frame(frame, "%d foreground pixels", int(np.count_nonzero(mask)))
     progress.done("%d silhouettes written, %d empty", progress.count, n_empty)
