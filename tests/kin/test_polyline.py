@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reebkin.kin.polyline import MAX_CORNER_SAMPLES, compass_walk, corners, segment_costs
+from reebkin.kin.polyline import MAX_CORNER_SAMPLES, Resampled, compass_walk, corners, segment_costs
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -79,3 +79,16 @@ def test_segment_costs_match_point_by_point(n):
             else:
                 assert cost[i, j] == np.inf
     np.testing.assert_array_equal(q, before)
+
+
+def test_a_shared_resampling_gives_the_same_corners_and_costs_once():
+    # chains and hand_link hand corners() the Resampled that pooled_lengths searches again.
+    from reebkin.kin.linklengths import pooled_lengths
+
+    rng = np.random.default_rng(3)
+    polys = [np.cumsum(rng.normal(scale=0.05, size=(30, 3)), axis=0) for _ in range(4)]
+    searches = [Resampled(p) for p in polys]
+    for p, r in zip(polys, searches):
+        np.testing.assert_array_equal(corners(p, 2, resampled=r), corners(p, 2))
+        assert r.cost is r.cost
+    np.testing.assert_array_equal(pooled_lengths(polys, 2, resampled=searches), pooled_lengths(polys, 2))

@@ -41,7 +41,7 @@ from .limbroots import (LINE_PRIOR_WEIGHT, mirror_roots, nearest_point_to_lines,
                         root_prior)
 from .linklengths import pooled_lengths, share_sides, split_arm
 from .narrowing import hand_link, own_wrist_arc, wrist_arc
-from .polyline import arc_length, arc_point, compass_walk, corners
+from .polyline import Resampled, arc_length, arc_point, compass_walk, corners
 from .refine import RefineWeights
 from .rigid import to_local, to_world, unit
 from .tracks import interp_invalid, median_lengths, smooth_tracks
@@ -240,10 +240,10 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     frames = _trunk_frames(path, facing, trunk=trunk, spine_joints=spine_joints,
                            fit=fit_frames(seen.have["trunk"], seen.shows_arms))
     roots = _limb_roots(seen, path, frames, n_links, symmetric=symmetric)
-    free, polys = _free_corners(seen, frames, roots, n_links)
+    free, polys, searches = _free_corners(seen, frames, roots, n_links, wrist=wrist)
     skeleton = _trunk_and_head(seen, path, frames, roots, spine_joints=spine_joints,
                                smooth_window=smooth_window)
-    lengths = _limb_lengths(seen, free, polys, n_links, wrist=wrist, arm_split=arm_split,
+    lengths = _limb_lengths(seen, free, polys, searches, n_links, wrist=wrist, arm_split=arm_split,
                             symmetric=symmetric, notes=notes)
     for b in LIMBS:
         _add_limb(skeleton, b, *lengths[b], polys[b], seen.have[b], placement=placement,
@@ -487,20 +487,28 @@ def _limb_roots(seen, path, frames, n_links, *, symmetric):
     return roots
 
 
-def _free_corners(seen, frames, roots, n_links):
-    """Step 7: per limb and frame its polyline from the root joint and that polyline's corners."""
+def _free_corners(seen, frames, roots, n_links, *, wrist):
+    """Step 7: per limb and frame its polyline from the root joint and that polyline's corners.
+
+    Also each polyline resampled for the corner search (:class:`Resampled`), whose costs
+    the link lengths (step 9) search again. An arm with a hand link (a `wrist`) gets its
+    corners from :func:`hand_link` instead: only its root joint is tracked here.
+    """
     n_frames = len(seen.polylines)
-    free, polys = {}, {}
+    free, polys, searches = {}, {}, {}
     for b in LIMBS:
         root_world = to_world(*frames.of(b), roots[b])
         track = np.full((n_frames, n_links[b] + 1, 3), np.nan)
-        polys[b] = [None] * n_frames
+        polys[b], searches[b] = [None] * n_frames, [None] * n_frames
+        own_corners = not (limb_kind(b) == "arm" and wrist != "none")
         for f in np.flatnonzero(seen.have[b]):
             polys[b][f] = np.vstack([root_world[f], seen.polylines[f][b][1:]])
-            track[f] = corners(polys[b][f], n_links[b])
+            if own_corners:
+                searches[b][f] = Resampled(polys[b][f])
+                track[f] = corners(polys[b][f], n_links[b], resampled=searches[b][f])
         track[:, 0] = root_world
-        free[b] = interp_invalid(track, seen.have[b])
-    return free, polys
+        free[b] = interp_invalid(track, seen.have[b]) if own_corners else track
+    return free, polys, searches
 
 
 @dataclasses.dataclass(eq=False)
@@ -542,7 +550,7 @@ def _trunk_and_head(seen, path, frames, roots, *, spine_joints, smooth_window):
     return skeleton
 
 
-def _limb_lengths(seen, free, polys, n_links, *, wrist, arm_split, symmetric, notes):
+def _limb_lengths(seen, free, polys, searches, n_links, *, wrist, arm_split, symmetric, notes):
     """Step 9: per limb its joint labels, per-frame corners and link lengths."""
     out, lengths = {}, {}
     for b in LIMBS:
@@ -554,8 +562,9 @@ def _limb_lengths(seen, free, polys, n_links, *, wrist, arm_split, symmetric, no
             labels = ("shoulder", "elbow")[:len(length) - 1] + ("wrist",)
             notes.append(f"{b}: hand link {1000 * hand:.0f} mm ({wrist})")
         else:
-            length = pooled_lengths([polys[b][f] for f in np.flatnonzero(seen.have[b])],
-                                    n_links[b])
+            have = np.flatnonzero(seen.have[b])
+            length = pooled_lengths([polys[b][f] for f in have], n_links[b],
+                                    resampled=[searches[b][f] for f in have])
         if arm_split and kind == "arm" and len(length) >= 2:
             length, note = split_arm(length)
             if note:

@@ -9,7 +9,7 @@ left and right (:func:`share_sides`).
 import numpy as np
 
 from .bodyparts import PAIRS
-from .polyline import MAX_CORNER_SAMPLES, RESAMPLE_M, arc_length, resample, segment_costs
+from .polyline import Resampled
 
 __all__ = ['POOLED_SHARES', 'ARM_RATIO', 'ARM_RATIO_RANGE', 'pooled_lengths', 'split_arm', 'share_sides']
 
@@ -24,7 +24,7 @@ ARM_RATIO_RANGE = (0.8, 1.6)
 _TINY = 1e-9
 
 
-def pooled_lengths(polylines, n_links):
+def pooled_lengths(polylines, n_links, *, resampled=None):
     """Link lengths of a limb from inner corners at arc-length shares common to all frames.
 
     Parameters
@@ -32,6 +32,9 @@ def pooled_lengths(polylines, n_links):
     polylines : sequence of (k_f, 3) float64
         Per frame the limb's polyline from its root joint.
     n_links : {1, 2, 3}
+    resampled : sequence of reebkin.kin.polyline.Resampled, optional
+        The polylines already resampled (as :func:`reebkin.kin.polyline.corners`
+        does, which computed their costs), same order.
 
     Returns
     -------
@@ -51,10 +54,11 @@ def pooled_lengths(polylines, n_links):
     """
     grid = np.linspace(0.0, 1.0, POOLED_SHARES + 1)
     total, kept = 0.0, []
-    for poly in polylines:
+    for i, poly in enumerate(polylines):
         if len(poly) < 2:
             continue
-        q = resample(poly, max(RESAMPLE_M, arc_length(poly) / (MAX_CORNER_SAMPLES - 1)))
+        search = Resampled(poly) if resampled is None else resampled[i]
+        q = search.points
         n = len(q)
         if n < n_links + 2:
             continue
@@ -64,7 +68,7 @@ def pooled_lengths(polylines, n_links):
             continue
         # Degenerate splits (a corner on an end or on the other corner) cost the most
         # any split can, so they never win.
-        cost = segment_costs(q)
+        cost = search.cost
         worst = float(np.max(cost[np.isfinite(cost)]))
         cost = np.where(np.isfinite(cost), cost, 2.0 * worst + 1.0)
         if n_links == 2:

@@ -9,7 +9,7 @@ joint (:func:`hand_link`).
 import numpy as np
 
 from .linklengths import pooled_lengths
-from .polyline import arc_length, corners, cut
+from .polyline import Resampled, arc_length, corners, cut
 from .tracks import interp_invalid
 
 __all__ = ['HAND_REACH_M', 'HAND_SHARE', 'wrist_arc', 'own_wrist_arc', 'hand_link']
@@ -92,14 +92,17 @@ def hand_link(free, polys, have, n_links, arcs, wrist):
     hand_arc = float(np.median(found)) if wrist == "area" and len(found) else \
         HAND_SHARE * float(np.median(total))
     track = np.full((len(free), n_links + 2, 3), np.nan)
-    arms = []
+    arms, searches = [], []
     for f in np.flatnonzero(have):
         poly = polys[f]
         arms.append(cut(poly, max(arc_length(poly) - hand_arc, _TINY)))
-        track[f, :-1] = corners(arms[-1], n_links) if len(arms[-1]) > 1 else arms[-1][0]
+        # The corners and the pooled lengths search the same resampled arm: its costs once.
+        searches.append(Resampled(arms[-1]) if len(arms[-1]) > 1 else None)
+        track[f, :-1] = corners(arms[-1], n_links, resampled=searches[-1]) if len(arms[-1]) > 1 \
+            else arms[-1][0]
         track[f, -1] = poly[-1]
     track = interp_invalid(track, have)
-    arm_lengths = pooled_lengths(arms, n_links)
+    arm_lengths = pooled_lengths(arms, n_links, resampled=searches)
     hand = float(np.median(np.linalg.norm(track[have, -1] - track[have, -2], axis=1)))
     return hand, np.r_[arm_lengths, max(hand, _TINY)], track
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from .rigid import unit
 
-__all__ = ['RESAMPLE_M', 'MAX_CORNER_SAMPLES', 'WALK_STEP_M', 'resample', 'segment_costs', 'corners', 'compass_walk', 'arc_point', 'arc_length', 'cut', 'line_of']
+__all__ = ['RESAMPLE_M', 'MAX_CORNER_SAMPLES', 'WALK_STEP_M', 'resample', 'segment_costs', 'Resampled', 'corners', 'compass_walk', 'arc_point', 'arc_length', 'cut', 'line_of']
 
 # Spacing (m) at which a branch polyline is resampled before its corners are chosen (the
 # corner search is cubic in the samples), and the most samples it takes: a polyline longer
@@ -50,7 +50,46 @@ def segment_costs(q):
     return np.where(idx[:, None] < idx[None, :], cost, np.inf)
 
 
-def corners(polyline, n_links, *, step=RESAMPLE_M):
+class Resampled:
+    """A polyline resampled for the corner search, with its segment costs computed on first use.
+
+    :func:`corners` and :func:`reebkin.kin.linklengths.pooled_lengths` search
+    the same resampled points of a limb's polyline: one of these serves both,
+    and the costs (cubic in the points) are computed once.
+
+    Parameters
+    ----------
+    polyline : (k, 3) float64
+    step : float
+        As :func:`corners`'s.
+
+    Attributes
+    ----------
+    points : (n, 3) float64
+        The polyline resampled at `step`, coarser where it would give more
+        than :data:`MAX_CORNER_SAMPLES` points.
+
+    Examples
+    --------
+    >>> r = Resampled(np.array([[0.0, 0, 0], [1, 0, 0]]), step=0.5)
+    >>> len(r.points), r.cost.shape
+    (3, (3, 3))
+    """
+
+    def __init__(self, polyline, *, step=RESAMPLE_M):
+        polyline = np.asarray(polyline, dtype=np.float64)
+        self.points = resample(polyline, max(step, arc_length(polyline) / (MAX_CORNER_SAMPLES - 1)))
+        self._cost = None
+
+    @property
+    def cost(self):
+        """(n, n) float64: :func:`segment_costs` of the points."""
+        if self._cost is None:
+            self._cost = segment_costs(self.points)
+        return self._cost
+
+
+def corners(polyline, n_links, *, step=RESAMPLE_M, resampled=None):
     """Best piecewise-linear approximation of a polyline by `n_links` straight links.
 
     Parameters
@@ -62,6 +101,8 @@ def corners(polyline, n_links, *, step=RESAMPLE_M):
     step : float
         Resampling spacing (m): the inner corners lie on the resampled polyline;
         coarser where it would give more than :data:`MAX_CORNER_SAMPLES` points.
+    resampled : Resampled, optional
+        `polyline` already resampled at `step` (its costs shared with another search).
 
     Returns
     -------
@@ -85,12 +126,13 @@ def corners(polyline, n_links, *, step=RESAMPLE_M):
         raise ValueError(f"polyline must be (k>=2, 3), not {polyline.shape}")
     if n_links < 1:
         raise ValueError(f"n_links must be >= 1, not {n_links}")
-    q = resample(polyline, max(step, arc_length(polyline) / (MAX_CORNER_SAMPLES - 1)))
+    search = Resampled(polyline, step=step) if resampled is None else resampled
+    q = search.points
     n = len(q)
     if n < n_links + 1:
         s = np.linspace(0.0, 1.0, n_links + 1)
         return polyline[0] + s[:, None] * (polyline[-1] - polyline[0])
-    cost = segment_costs(q)
+    cost = search.cost
     best = np.full((n_links + 1, n), np.inf)
     back = np.zeros((n_links + 1, n), dtype=np.int64)
     best[0, 0] = 0.0
