@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
-from reebkin.kin.volumefield import VolumeField
+from reebkin.kin.volumefield import VolumeField, inside_distance
 
 VOXEL = 0.02
 # A box of 20 x 10 x 10 voxels (0.4 x 0.2 x 0.2 m) from voxel 5 on, in a 30-voxel grid.
@@ -42,3 +42,16 @@ def test_distance_alone_equals_the_distance_with_gradient():
 def test_an_empty_or_flat_hull_is_refused(occupancy):
     with pytest.raises(ReebkinError, match="no occupied voxel"):
         VolumeField(occupancy, np.zeros(3), VOXEL)
+
+
+@pytest.mark.parametrize("pad", [0, 1, 4])
+def test_inside_distance_equals_the_whole_arrays_transform(pad):
+    # Computed on the occupied box grown by a voxel; the values must be the whole array's,
+    # bit for bit, also where the body touches the array's edge (pad 0).
+    from scipy.ndimage import distance_transform_edt
+
+    rng = np.random.default_rng(pad)
+    occ = np.pad(rng.random((12, 20, 9)) < 0.8, pad)
+    np.testing.assert_array_equal(inside_distance(occ).view(np.int64),
+                                  distance_transform_edt(occ).view(np.int64))
+    assert not inside_distance(np.zeros((3, 4, 5), bool)).any()

@@ -10,11 +10,45 @@ from scipy.ndimage import distance_transform_edt, map_coordinates
 
 from ..errors import ReebkinError
 
-__all__ = ["FIELD_MARGIN_VOXELS", "VolumeField"]
+__all__ = ["FIELD_MARGIN_VOXELS", "VolumeField", "inside_distance"]
 
 #: Empty voxels kept around the hull's occupied box, so the field's outside part and its
 #: gradient are defined wherever a bone may stray during a fit.
 FIELD_MARGIN_VOXELS = 4
+
+
+def inside_distance(occupancy):
+    """Each occupied voxel's distance (voxels) to the nearest empty one; 0 on the empty ones.
+
+    :func:`scipy.ndimage.distance_transform_edt` of `occupancy`, the same values,
+    computed on the occupied box grown by one voxel (clipped to the array) only:
+    the nearest empty voxel of an occupied one lies in that box, since moving
+    any other onto the box keeps it outside the occupied box (so empty) and
+    brings it no farther. A hull's field box has empty margins several voxels
+    wide, which the transform then skips (a third of its voxels on the walk).
+
+    Parameters
+    ----------
+    occupancy : (nx, ny, nz) bool
+
+    Returns
+    -------
+    (nx, ny, nz) float64
+
+    Examples
+    --------
+    >>> occ = np.zeros((9, 9, 9), bool); occ[2:7, 2:7, 2:7] = True
+    >>> bool(np.array_equal(inside_distance(occ), distance_transform_edt(occ)))
+    True
+    """
+    occ = np.asarray(occupancy, dtype=bool)
+    out = np.zeros(occ.shape)
+    idx = np.argwhere(occ)
+    if not len(idx):
+        return out
+    box = tuple(slice(max(a - 1, 0), b + 2) for a, b in zip(idx.min(axis=0), idx.max(axis=0)))
+    out[box] = distance_transform_edt(occ[box])
+    return out
 
 
 class VolumeField:
@@ -60,7 +94,7 @@ class VolumeField:
         src_lo, src_hi = np.maximum(lo, 0), np.minimum(hi, occ.shape)
         crop[tuple(slice(a - b, c - b) for a, b, c in zip(src_lo, lo, src_hi))] = \
             occ[tuple(slice(a, c) for a, c in zip(src_lo, src_hi))]
-        inside = distance_transform_edt(crop)
+        inside = inside_distance(crop)
         outside = distance_transform_edt(~crop)
         self.sdf = vs * np.where(crop, 0.5 - inside, outside - 0.5)
         self.grad = np.stack(np.gradient(self.sdf, vs), axis=0)
