@@ -7,8 +7,6 @@ to its end (:func:`branch_paths`, :func:`frame_branches`).
 """
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from .bodyparts import FIVE
 from .polyline import arc_length

@@ -9,7 +9,6 @@ import numpy as np
 
 from ..cli import json_arg
 from ..errors import ReebkinError
-from ..kin.cluster import ClusterParams, piecewise_structure, save_structure
 from ..params import from_mapping
 
 __all__ = ["add_arguments", "run", "load_fit"]
@@ -48,6 +47,10 @@ def load_fit(path):
 
 def run(args):
     """Cluster the fit's nodes and write the .kin.json (under the fit's frame numbers)."""
+    # Here, not at the top: the segments and integrate stages import this module for load_fit
+    # alone, and kin.cluster brings scipy.sparse (0.2 s of each segments job's start).
+    from ..kin.cluster import ClusterParams, piecewise_structure, save_structure
+
     start = time.perf_counter()
     params = from_mapping(ClusterParams, args.params, where="config key 'cluster'")
     frames, positions, edges, model, samples = load_fit(args.fit)
