@@ -10,10 +10,9 @@
 * ``index``: a list of files (path, bytes), e.g. the pictures of a dataset.
 """
 
+import csv
 import logging
 from pathlib import Path
-
-import pandas as pd
 
 from ..atomic import atomic_path
 from ..errors import ReebkinError
@@ -48,6 +47,8 @@ def timing_table(root):
         One row per stage and dataset: jobs, total and median wall seconds, CPU seconds,
         peak resident memory (MB), sorted by stage.
     """
+    import pandas as pd
+
     rows = []
     for path in sorted(Path(root).glob("*/*/*.tsv")) + sorted(Path(root).glob("*/*.tsv")):
         rel = path.relative_to(root).parts
@@ -73,6 +74,8 @@ def timing_table(root):
 
 def stack_tables(inputs, labels, *, label_column):
     """Concatenate TSV tables, each tagged with its label."""
+    import pandas as pd
+
     if len(labels) != len(inputs):
         raise ReebkinError(f"gather: {len(inputs)} inputs but {len(labels)} labels; give one label per input")
     frames = []
@@ -95,6 +98,8 @@ def sweep_table(inputs, labels, values):
     values : pandas.DataFrame
         The sweep table (one column per dotted key).
     """
+    import pandas as pd
+
     stacked = stack_tables(inputs, labels, label_column="point")
     if len(values) != len(labels):
         raise ReebkinError(f"sweep: {len(values)} rows in the sweep table but {len(labels)} points")
@@ -152,6 +157,8 @@ def dropped_table(inputs, labels):
         Columns ``dataset, frames, frames_with_drops, cameras_dropped, drops``; ``drops`` lists
         ``frame:camera`` pairs, space-separated, in frame order.
     """
+    import pandas as pd
+
     from ..hull.carve import load_dropped
 
     if len(labels) != len(inputs):
@@ -174,6 +181,8 @@ def dropped_table(inputs, labels):
 
 
 def run(args):
+    # pandas is imported where a table needs it: a config or an index job is spared its
+    # third of a second of start-up.
     if args.kind == "config":
         import json
 
@@ -190,8 +199,16 @@ def run(args):
         missing = [p for p in args.inputs if not Path(p).is_file()]
         if missing:
             raise ReebkinError(f"gather index: {missing[0]} does not exist; re-run the stage that writes it")
-        table = pd.DataFrame({"path": args.inputs, "bytes": [Path(p).stat().st_size for p in args.inputs]})
-    elif args.kind == "timing":
+        # What DataFrame.to_csv writes (it writes through the csv module with these settings).
+        with atomic_path(args.output) as tmp, open(tmp, "w", newline="", encoding="utf-8") as out:
+            writer = csv.writer(out, delimiter="\t", lineterminator="\n")
+            writer.writerow(["path", "bytes"])
+            writer.writerows((p, Path(p).stat().st_size) for p in args.inputs)
+        _log.info("%s: %d rows", args.output, len(args.inputs))
+        return
+    import pandas as pd
+
+    if args.kind == "timing":
         table = timing_table(args.root)
     elif args.kind == "dropped":
         table = dropped_table(args.inputs, args.labels)
