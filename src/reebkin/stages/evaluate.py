@@ -226,16 +226,21 @@ def load_structure(joints_path, structure_path):
     listed = structure.get("frames", []) if isinstance(structure, dict) else []
     # A frame listed in the structure but without rows has no joints (an empty hull).
     frames = np.union1d(table["frame"].unique(), np.asarray(listed, dtype=np.int64)).astype(np.int64)
-    groups = {int(f): g for f, g in table.groupby("frame", sort=True)}
-    empty = table.iloc[:0]
+    # Each frame's rows in table order, from plain arrays: per-frame pandas groups cost a
+    # tenth of a second per table, and every evaluation, quality and figure job reads some.
+    rows_of = _frame_rows(table["frame"].to_numpy(np.int64))
+    joint = table["joint"].to_numpy(object)
+    xyz = table[_XYZ].to_numpy(np.float64)
+    none = np.zeros(0, dtype=np.int64)
     positions, parents = [], []
     if "parent" in table.columns:
+        parent = table["parent"].to_numpy(object)
         for f in frames:
-            g = groups.get(int(f), empty)
-            index = {n: i for i, n in enumerate(g["joint"])}
-            par = np.array([index.get(p, -1) if isinstance(p, str) and p else -1 for p in g["parent"]],
+            rows = rows_of.get(int(f), none)
+            index = {n: i for i, n in enumerate(joint[rows])}
+            par = np.array([index.get(p, -1) if isinstance(p, str) and p else -1 for p in parent[rows]],
                            dtype=np.int64)
-            positions.append(g[_XYZ].to_numpy(np.float64))
+            positions.append(xyz[rows])
             parents.append(par)
         return frames, positions, parents, None, None
     try:
@@ -249,15 +254,21 @@ def load_structure(joints_path, structure_path):
                            f"names ({exc}); re-run the stage that writes it")
     fixed = np.full((len(frames), len(names), 3), np.nan)
     for k, f in enumerate(frames):
-        g = groups.get(int(f), empty)
-        unknown = sorted(set(g["joint"]) - set(index))
+        rows = rows_of.get(int(f), none)
+        unknown = sorted(set(joint[rows]) - set(index))
         if unknown:
             raise ReebkinError(f"{joints_path}: frame {int(f)} has joint(s) {unknown[:3]} not in "
                                f"{structure_path}; write both from one run")
-        rows = np.array([index[n] for n in g["joint"]], dtype=np.int64)
-        fixed[k, rows] = g[_XYZ].to_numpy(np.float64)
+        fixed[k, np.array([index[n] for n in joint[rows]], dtype=np.int64)] = xyz[rows]
     positions = [fixed[k] for k in range(len(frames))]
     return frames, positions, [fixed_parents] * len(frames), fixed, fixed_parents
+
+
+def _frame_rows(frame):
+    """Row indices (ascending) of each frame number in a table's frame column."""
+    order = np.argsort(frame, kind="stable")
+    keys, starts = np.unique(frame[order], return_index=True)
+    return {int(f): rows for f, rows in zip(keys, np.split(order, starts[1:]))}
 
 
 def evaluate_method(gt, positions, parents, *, method, fixed=None, fixed_parents=None, percentile=95.0):
