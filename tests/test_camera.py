@@ -120,3 +120,25 @@ def test_unusable_calibration_file(tmp_path, text):
 def test_missing_calibration_file(tmp_path):
     with pytest.raises(ReebkinError, match="not found"):
         load_calibration(tmp_path / "nope.json")
+
+
+def test_project_without_distortion_is_the_polynomials_bits():
+    # Zero coefficients skip the distortion polynomial: it would return x and y unchanged.
+    rng = np.random.default_rng(0)
+    K = np.array([[[500.0, 0.0, 320.0], [0.0, 510.0, 240.0], [0.0, 0.0, 1.0]]] * 2)
+    R = np.stack([np.eye(3), np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]])])
+    t = np.array([[0.1, 0.2, 3.0], [0.0, -0.1, 4.0]])
+    points = np.vstack([rng.uniform(-2, 2, size=(500, 3)), [[0.0, 0.0, 0.0], [0.0, 0.0, -9.0]]])
+    uv, z = project_stacked(K, np.zeros((2, 5)), R, t, points)
+    xc = points @ np.swapaxes(R, 1, 2) + t[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = np.where(xc[..., 2] > 0, xc[..., 0] / xc[..., 2], np.nan)
+        y = np.where(xc[..., 2] > 0, xc[..., 1] / xc[..., 2], np.nan)
+    r2, zero = x * x + y * y, np.zeros((2, 1))
+    radial = 1.0 + r2 * (zero + r2 * (zero + r2 * zero))
+    xd = x * radial + 2 * zero * x * y + zero * (r2 + 2 * x * x)
+    yd = y * radial + zero * (r2 + 2 * y * y) + 2 * zero * x * y
+    want = np.stack([K[:, 0, 0, None] * xd + K[:, 0, 1, None] * yd + K[:, 0, 2, None],
+                     K[:, 1, 1, None] * yd + K[:, 1, 2, None]], axis=-1)
+    np.testing.assert_array_equal(uv.view(np.int64), want.view(np.int64))
+    np.testing.assert_array_equal(z, xc[..., 2])

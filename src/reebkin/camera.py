@@ -139,11 +139,17 @@ def project_stacked(K, dist, R, t, points):
     with np.errstate(divide="ignore", invalid="ignore"):
         x = np.where(z > 0, xc[..., 0] / z, np.nan)
         y = np.where(z > 0, xc[..., 1] / z, np.nan)
-    k1, k2, p1, p2, k3 = (dist[:, k, None] for k in range(5))
-    r2 = x * x + y * y
-    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-    xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
-    yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+    if np.any(dist):
+        k1, k2, p1, p2, k3 = (dist[:, k, None] for k in range(5))
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+        yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+    else:
+        # No distortion (a synthetic studio's cameras): the polynomial above would give x and y
+        # themselves (radial exactly 1, the other terms exact zeros) for a third of the cost
+        # of the projection; the hull stage projects every voxel centre of its octree.
+        xd, yd = x, y
     u = K[:, 0, 0, None] * xd + K[:, 0, 1, None] * yd + K[:, 0, 2, None]
     v = K[:, 1, 1, None] * yd + K[:, 1, 2, None]
     return np.stack([u, v], axis=-1), z
