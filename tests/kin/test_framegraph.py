@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reebkin.kin.framegraph import (BRANCH_RATIO, branch_paths, frame_branches, label_ends,
-                                    own_branches, pick_polylines)
+from reebkin.kin.framegraph import (BRANCH_RATIO, branch_paths, frame_branches, is_five_tree,
+                                    label_ends, own_branches, pick_polylines)
 from reebkin.kin.laterality import facing_from_branches
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -93,3 +93,11 @@ def test_pick_polylines_leaves_a_lost_arm_out_unless_the_model_may_give_it():
     assert sorted(pick_polylines(own, model, tree=False, model_arms=False)) == ["left_leg",
                                                                                 "trunk"]
     assert sorted(pick_polylines(own, {}, tree=False, model_arms=True)) == ["trunk"]
+
+
+def test_is_five_tree_needs_one_component():
+    tree = np.array([[0, 1], [1, 2], [1, 3], [1, 4], [0, 5], [0, 6]])
+    assert is_five_tree(np.zeros((7, 3)), tree) is True
+    # Five leaves and n - 1 edges, but a loop (0-1-2) and a star (4) apart: not a tree.
+    apart = np.array([[0, 1], [1, 2], [2, 0], [0, 3], [4, 5], [4, 6], [4, 7], [4, 8]])
+    assert is_five_tree(np.zeros((9, 3)), apart) is False

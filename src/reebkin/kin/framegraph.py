@@ -188,7 +188,8 @@ def is_five_tree(nodes, edges):
     if n == 0 or len(edges) != n - 1:
         return False
     deg = np.bincount(edges.ravel(), minlength=n)
-    return int(np.sum(deg == 1)) == 5 and bool(np.all(np.isfinite(_distances(n, edges)[0][0])))
+    # Connected: every node reached from node 0 (a breadth-first walk, not all-pairs paths).
+    return int(np.sum(deg == 1)) == 5 and int(np.count_nonzero(tree_paths(n, edges, 0) >= 0)) == n - 1
 
 
 def frame_branches(nodes, edges, targets, *, max_distance=None):
