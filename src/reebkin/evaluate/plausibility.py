@@ -25,7 +25,7 @@ squared (the quality stage passes millimetres: mm/s^2).
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..camera import project
+from ..camera import project_stacked
 from ..hull.silhouette import distance_to_silhouette
 
 __all__ = ["SILHOUETTE_TOLERANCE_M", "HULL_TOLERANCE_M", "BONE_SAMPLES", "SilhouetteDistance",
@@ -62,13 +62,25 @@ def _lookup(table, rows, cols):
     return table[rc.astype(np.int64), cc.astype(np.int64)] + off
 
 
-def _cells(camera, points):
-    """(k, 2) image (row, column) cells at which the points ahead of `camera` are looked up."""
-    uv, z = project(camera, points)
+def _cells(camera, uv, z):
+    """(k, 2) image (row, column) cells at which the points ahead of `camera` are looked up,
+    from their pixels `uv` (n, 2) and depths `z` (n,) in it."""
     ahead = z > 0
     rows = np.clip(np.rint(uv[ahead, 1]), 0, camera.height - 1)
     cols = np.clip(np.rint(uv[ahead, 0]), 0, camera.width - 1)
     return np.stack([rows, cols], axis=1).astype(np.int64)
+
+
+def _project_all(cameras, points):
+    """Pixels (C, n, 2) and depths (C, n) of `points` in every camera, in one stacked projection.
+
+    Each camera's rows are what :func:`reebkin.camera.project` gives alone (the same
+    operations per camera); one call for all spares fifteen calls' overhead per frame
+    and method, most of a projection of a frame's few joints.
+    """
+    stacked = [np.array([getattr(c, name) for c in cameras], dtype=np.float64)
+               for name in ("K", "dist", "R", "t")]
+    return project_stacked(*stacked, points)
 
 
 class SilhouetteDistance:
@@ -118,12 +130,13 @@ class SilhouetteDistance:
             points = points[np.isfinite(points).all(axis=1)]
         self.cameras = tuple(cameras)
         self._tables, self._corners = [], []
-        for cam, mask in zip(cameras, masks):
+        seen = _project_all(cameras, points) if points is not None and cameras else None
+        for k, (cam, mask) in enumerate(zip(cameras, masks)):
             corner = np.zeros(2, dtype=np.int64)
             if mask is None:
                 table = None
             else:
-                cover = None if points is None else _cells(cam, points)
+                cover = None if seen is None else _cells(cam, seen[0][k], seen[1][k])
                 table, corner = distance_to_silhouette(cam, mask, cover=cover)
                 if table is None:
                     # No silhouette pixel anywhere: every point is infinitely far from one.
@@ -149,12 +162,13 @@ class SilhouetteDistance:
         points = _points(points)
         out = np.full((len(points), len(self.cameras)), np.nan)
         finite = np.isfinite(points).all(axis=1)
-        if not finite.any():
+        if not finite.any() or not self.cameras:
             return out
+        pixels, depths = _project_all(self.cameras, points[finite])
         for k, (cam, table, (row, col)) in enumerate(zip(self.cameras, self._tables, self._corners)):
             if table is None:
                 continue
-            uv, z = project(cam, points[finite])
+            uv, z = pixels[k], depths[k]
             ahead = z > 0
             d = np.full(len(z), np.inf)
             focal = 0.5 * (cam.K[0, 0] + cam.K[1, 1])
