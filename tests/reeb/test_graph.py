@@ -268,19 +268,3 @@ def test_load_malformed_raises_reebkin_error(tmp_path, text):
 def test_load_missing_raises_reebkin_error(tmp_path):
     with pytest.raises(ReebkinError, match="missing.json"):
         load_reeb_graph(tmp_path / "missing.json")
-
-
-def test_component_count_equals_scipys():
-    # topology counts components by a union-find (no scipy.sparse for the picture stage).
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    from reebkin.reeb.graph import _n_components
-
-    rng = np.random.default_rng(0)
-    for n in (1, 5, 12, 30):
-        for m in (0, n // 2, n, 2 * n):
-            e = rng.integers(0, n, size=(m, 2))
-            g = coo_matrix((np.ones(m), (e[:, 0], e[:, 1])), shape=(n, n))
-            assert _n_components(n, e) == connected_components(g, directed=False)[0]
-    assert _n_components(0, np.zeros((0, 2), int)) == 0

@@ -22,6 +22,8 @@ import json
 import logging
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..atomic import write_json
 from ..errors import ReebkinError
@@ -194,8 +196,6 @@ def smooth_mu(faces, mu_n, *, iterations, weight=_DEFAULT.smooth_weight):
     >>> smooth_mu(faces, np.array([0.0, 0.5, 0.5, 1.0]), iterations=2).round(3)
     array([0. , 0.5, 0.5, 1. ])
     """
-    from scipy.sparse import coo_matrix
-
     mu = np.asarray(mu_n, dtype=np.float64).copy()
     faces = np.asarray(faces, dtype=np.int64)
     if iterations <= 0 or mu.size == 0 or faces.size == 0:
@@ -500,32 +500,13 @@ def _unique_edges(faces):
 
 
 def _n_components(n, edges):
-    """Connected components of `n` nodes and `edges` (a union-find).
-
-    Not scipy's connected_components: the picture stage asks a level's topology and
-    needs nothing else of scipy, whose sparse module cost it 0.3 s of start-up.
-    """
-    root = list(range(n))
-
-    def find(i):
-        while root[i] != i:
-            root[i] = root[root[i]]
-            i = root[i]
-        return i
-
-    count = n
-    for a, b in np.asarray(edges, dtype=np.int64).reshape(-1, 2).tolist():
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            root[ra] = rb
-            count -= 1
-    return count
+    if n == 0:
+        return 0
+    g = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return int(connected_components(g, directed=False)[0])
 
 
 def _components(n, a, b):
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     g = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
     return connected_components(g, directed=False)[1].astype(np.int64)
 
