@@ -68,39 +68,6 @@ def test_pruning_removes_end_points(capsule_mesh):
     assert topology(pruned.levels[-1]).n_end == 2
 
 
-def _pits(level):
-    """Leaves of `level` whose interval lies below their neighbour's (minima of mu_n)."""
-    deg = np.bincount(level.edges.ravel(), minlength=level.n_nodes)
-    out = []
-    for leaf in np.flatnonzero(deg == 1):
-        (a, b), = level.edges[np.any(level.edges == leaf, axis=1)]
-        out.append(int(leaf)) if level.interval[leaf] < level.interval[b if a == leaf else a] \
-            else None
-    return out
-
-
-def test_minimum_leaf_is_merged_and_limb_tips_kept(star_mesh):
-    # mu rising from a point on the hub's top face: its level sets start there as a disc, a
-    # leaf of the graph at a minimum of mu that is no limb's tip.
-    v, f, _ = star_mesh
-    top = v[np.argmin(np.linalg.norm(v - [0.0, 0.0, 0.15], axis=1))]
-    d = np.linalg.norm(v - top, axis=1)
-    mu = d / d.max()
-    raw = build_reeb_graph(v, f, mu, params=dataclasses.replace(CUT, prune_minima=False))
-    merged = build_reeb_graph(v, f, mu, params=CUT)
-    pits = _pits(raw.levels[-1])
-    assert pits and topology(raw.levels[-1]).n_end == 5 + len(pits)
-    # The five arms' tips stay (the hub's ring, running round the arms, may close a loop).
-    assert _pits(merged.levels[-1]) == [] and topology(merged.levels[-1]).n_end == 5
-
-
-def test_minimum_rule_keeps_a_graph_whose_leaves_are_maxima(star_mesh):
-    on = build_reeb_graph(*star_mesh, params=CUT)
-    off = build_reeb_graph(*star_mesh, params=dataclasses.replace(CUT, prune_minima=False))
-    for a, b in zip(on.levels, off.levels):
-        assert np.array_equal(a.edges, b.edges) and np.array_equal(a.centroid, b.centroid)
-
-
 @pytest.mark.parametrize("method", ["cut", "label"])
 def test_level_invariants(star_mesh, method):
     params = dataclasses.replace(CUT, method=method)

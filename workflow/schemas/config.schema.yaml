@@ -473,11 +473,6 @@ properties:
         description: Leaf branches with less than this area share are merged into their branch node (0
           = off).
         default: 0.0
-      prune_minima:
-        type: boolean
-        description: Leaf branches ending in a local minimum of mu_n (the body's geodesic centre where
-          its level sets begin as a disc, not a limb's tip) are merged into their branch node.
-        default: true
     default: {}
   similarity:
     type: object

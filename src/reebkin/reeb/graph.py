@@ -68,9 +68,6 @@ class ReebParams:
                               minimum=0.0, maximum=1.0)
     prune_area: float = param(0.0, "Leaf branches with less than this area share are merged into "
                                    "their branch node (0 = off).", minimum=0.0, maximum=1.0)
-    prune_minima: bool = param(True, "Leaf branches ending in a local minimum of mu_n (the body's "
-                                     "geodesic centre where its level sets begin as a disc, not a "
-                                     "limb's tip) are merged into their branch node.")
 
 
 _DEFAULT = ReebParams()
@@ -245,11 +242,7 @@ def build_reeb_graph(vertices, faces, mu_n, *, params=None, frame=0):
     the first node of degree >= 3) whose mu_n reaches less than
     ``prune_span`` times the mu_n range beyond that branch node, or whose area
     share is below ``prune_area``, is merged into the branch node, shortest
-    first. With ``prune_minima`` so is a leaf branch whose end lies below its
-    neighbour in mu_n: the tips of limbs are maxima of the geodesic integral
-    [1]_, and a leaf at a minimum is the body's centre, where the level sets
-    start as a disc on one side of the body instead of a band around it (a
-    child in a dress, whose legs are merged). A merged node keeps its interval; its ``mu_range`` then extends
+    first. A merged node keeps its interval; its ``mu_range`` then extends
     past the interval. Leaves of a graph that is a single path are never
     pruned.
 
@@ -282,7 +275,7 @@ def build_reeb_graph(vertices, faces, mu_n, *, params=None, frame=0):
     else:
         elems = _vertex_elements(vertices, faces, mu, n_int)
     label, interval, edges = elems["label"], elems["interval"], elems["edges"]
-    if params.prune_span > 0 or params.prune_area > 0 or params.prune_minima:
+    if params.prune_span > 0 or params.prune_area > 0:
         label, interval, edges = _prune(label, interval, edges, elems, params)
     levels = []
     parent_of = []
@@ -734,10 +727,8 @@ def _prune(label, interval, edges, elems, params):
             b = cur
             span = max(max(hi[p] - hi[b], lo[b] - lo[p], 0.0) for p in path) / mu_range
             a = float(area[path].sum())
-            # The leaf's only neighbour is the next node of its branch (or the branch node).
-            pit = params.prune_minima and interval[leaf] < interval[next(iter(adj[leaf]))]
-            short = pit or (params.prune_span > 0 and span < params.prune_span) or \
-                (params.prune_area > 0 and a < params.prune_area)
+            short = (params.prune_span > 0 and span < params.prune_span) or \
+                    (params.prune_area > 0 and a < params.prune_area)
             if short and (best is None or (span, a) < best[0]):
                 best = ((span, a), path, b)
         if best is None:
