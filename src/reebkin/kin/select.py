@@ -34,8 +34,8 @@ LOOP_WEIGHT = 2.0
 #: Score weight of each connected component beyond the first.
 COMPONENT_WEIGHT = 2.0
 #: Score weight of a graph whose two lowest end-points do not hang from one branch point of
-#: their own (merged legs whose fifth end-point is a second tip of a hand): as much as a stray
-#: end-point, so a window takes a frame whose feet are apart when it has one.
+#: their own (merged legs whose fifth end-point is elsewhere): as much as a stray end-point, so
+#: a window takes a frame whose feet are apart when it has one.
 FEET_WEIGHT = 1.0
 #: Least ratio of the shorter foot branch's path length to the longer one's, from their branch
 #: point: the legs are one length, bent or not (a bend moves the Reeb nodes little along a
@@ -217,9 +217,11 @@ def feet_apart(level):
     In both patterns of condition (ii) the legs leave the pelvis junction
     together, alone: (4, 3) holds the head and the arms at the four-way node
     and the feet at the three-way one. Loose clothes merge the legs into one
-    branch; a graph that still shows five end-points then has a second tip
-    elsewhere (a hand's fingers, the rope), and the labelling, which names the
-    two lowest end-points the feet, would call one of them a leg.
+    branch; a graph that still shows five end-points then has a fifth
+    elsewhere: a second tip of a hand, or a short leaf at the body's centre,
+    where mu is least and its level sets start as a disc on one side of the
+    body. The labelling, which names the two lowest end-points the feet,
+    would call it a leg.
 
     Examples
     --------
