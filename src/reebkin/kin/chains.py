@@ -30,7 +30,8 @@ import logging
 import numpy as np
 
 from ..errors import ReebkinError
-from .bodyparts import FIVE, LIMB_LINKS, LIMB_NAMES, LIMBS, SPINE_NAMES, SPINE_SHARES, limb_kind
+from .bodyparts import (FIVE, LIMB_LINKS, LIMB_NAMES, LIMBS, PAIRS, SPINE_NAMES, SPINE_SHARES,
+                        limb_kind)
 from .chainrefine import refine_chains
 from .endlabels import LABEL_DISTANCE_M, neighbour_labels
 from .framegraph import (branch_paths, frame_branches, label_ends, own_branches, pick_polylines,
@@ -61,6 +62,9 @@ _MISSING_ARMS = ("model", "interpolate")
 _PARTS = ("trunk",) + FIVE
 # Below this length (m) a vector has no direction.
 _TINY = 1e-9
+#: Fewest frames whose own graph shows both limbs of a pair from which the pair's roots are
+#: placed; with fewer, every frame that has the limb counts.
+MIN_ROOT_FRAMES = 3
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -467,12 +471,25 @@ def _trunk_frames(path, facing, *, trunk, spine_joints, fit):
 
 
 def _limb_roots(seen, path, frames, n_links, *, symmetric):
-    """Step 6: each limb's root (hip, shoulder) fixed in its trunk frame (frame coordinates)."""
+    """Step 6: each limb's root (hip, shoulder) fixed in its trunk frame (frame coordinates).
+
+    A pair's roots are placed from the frames whose own graph shows both its
+    limbs (:data:`MIN_ROOT_FRAMES` of them at least): where loose clothes merge
+    the legs, either leg's polyline is the merged column or the deformed
+    model's, and both hips would come to lie on the body's mid-line.
+    """
     ok = np.flatnonzero(frames.fit)
+    both = {}
+    for pair in PAIRS:
+        shown = np.all(np.isfinite(seen.own_ends[:, [FIVE.index(b) for b in pair], 0]), axis=1)
+        both.update({b: shown for b in pair})
     roots = {}
     for b in LIMBS:
         rot, origin = frames.of(b)
-        use = np.flatnonzero(seen.have[b] & frames.fit)
+        use = seen.have[b] & frames.fit
+        if np.count_nonzero(use & both[b]) >= MIN_ROOT_FRAMES:
+            use = use & both[b]
+        use = np.flatnonzero(use)
         pts, dirs, firsts = proximal_lines([seen.polylines[f][b][1:] for f in use], rot[use],
                                            origin[use], n_links[b])
         anchor = path.low if b.endswith("leg") else path.high
