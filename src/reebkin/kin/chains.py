@@ -486,10 +486,7 @@ def _limb_roots(seen, path, frames, n_links, *, symmetric):
     roots = {}
     for b in LIMBS:
         rot, origin = frames.of(b)
-        use = seen.have[b] & frames.fit
-        if np.count_nonzero(use & both[b]) >= MIN_ROOT_FRAMES:
-            use = use & both[b]
-        use = np.flatnonzero(use)
+        use = _root_frames(seen.have[b], frames.fit, both[b])
         pts, dirs, firsts = proximal_lines([seen.polylines[f][b][1:] for f in use], rot[use],
                                            origin[use], n_links[b])
         anchor = path.low if b.endswith("leg") else path.high
@@ -502,6 +499,22 @@ def _limb_roots(seen, path, frames, n_links, *, symmetric):
     if symmetric:
         mirror_roots(roots)
     return roots
+
+
+def _root_frames(have, fit, both):
+    """Frames a limb's root is placed from: those showing both limbs of its pair if enough.
+
+    Examples
+    --------
+    >>> have, fit = np.ones(6, bool), np.array([1, 1, 1, 1, 1, 0], bool)
+    >>> _root_frames(have, fit, np.array([1, 0, 1, 0, 1, 1], bool)).tolist()
+    [0, 2, 4]
+    >>> _root_frames(have, fit, np.array([1, 0, 0, 0, 1, 1], bool)).tolist()
+    [0, 1, 2, 3, 4]
+    """
+    use = np.asarray(have, dtype=bool) & np.asarray(fit, dtype=bool)
+    shown = use & np.asarray(both, dtype=bool)
+    return np.flatnonzero(shown if np.count_nonzero(shown) >= MIN_ROOT_FRAMES else use)
 
 
 def _free_corners(seen, frames, roots, n_links, *, wrist):
