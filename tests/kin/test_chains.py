@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
-from reebkin.kin.chains import _root_frames, chain_structure
+from reebkin.kin.chains import chain_structure
 from reebkin.kin.framegraph import label_ends
 from reebkin.kin.integrate import KinematicStructure, fk_deviation
 
@@ -558,14 +558,3 @@ def test_neck_of_a_frame_with_both_arms_lost_keeps_its_place():
         j = ref.names.index(name)
         gap = np.linalg.norm(cs.positions[:, j] - ref.positions[:, j], axis=1)
         assert gap.max() < 0.02, (name, gap.round(3))
-
-
-@pytest.mark.parametrize("both, expected", [
-    ([1, 0, 1, 0, 1, 1], [0, 2, 4]),          # three frames show both legs: those only
-    ([1, 0, 0, 0, 1, 1], [0, 1, 2, 3, 4]),    # two: too few, every frame with the limb
-    ([0, 0, 0, 0, 0, 0], [0, 1, 2, 3, 4]),
-])
-def test_roots_placed_from_frames_that_show_both_limbs(both, expected):
-    # Frame 5 is not fitted (trunk unknown) and never counts.
-    have, fit = np.ones(6, bool), np.array([1, 1, 1, 1, 1, 0], bool)
-    assert _root_frames(have, fit, np.array(both, bool)).tolist() == expected

@@ -17,8 +17,6 @@ def test_consistent_labels_undo_a_left_right_swap_between_intervals():
     assert perms[1].tolist() == swap
 
 
-
-
 def _drifted_overlap():
     """Two intervals sharing frame 3; the second's head drifted where the first's left hand was."""
     first = np.array([[[0, 1.7, 0], [0.3, 1.2, 0], [-0.3, 1.2, 0], [0.1, 0, 0], [-0.1, 0, 0]]])

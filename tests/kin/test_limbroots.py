@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from reebkin.kin.limbroots import (LINE_COHERENCE, mirror_roots, nearest_point_to_lines,
-                                   proximal_lines, root_prior)
+                                   pairs_shown, proximal_lines, root_frames, root_prior)
 
 
 def test_nearest_point_to_lines_recovers_hip():
@@ -67,3 +67,26 @@ def test_mirror_roots_averages_each_pair_across_the_sagittal_plane():
     np.testing.assert_allclose(roots["left_arm"], [0.15, 1.1, 0.1])
     np.testing.assert_allclose(roots["right_arm"], [-0.15, 1.1, 0.1])
     np.testing.assert_allclose(roots["right_leg"], [-0.1, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("both, expected", [
+    ([1, 0, 1, 0, 1, 1], [0, 2, 4]),          # three frames show both legs: those only
+    ([1, 0, 0, 0, 1, 1], [0, 1, 2, 3, 4]),    # two: too few, every frame with the limb
+    ([0, 0, 0, 0, 0, 0], [0, 1, 2, 3, 4]),
+])
+def test_roots_placed_from_frames_that_show_both_limbs(both, expected):
+    # Frame 5 is not fitted (trunk unknown) and never counts.
+    have, fit = np.ones(6, bool), np.array([1, 1, 1, 1, 1, 0], bool)
+    assert root_frames(have, fit, np.array(both, bool)).tolist() == expected
+
+
+def test_pairs_shown_needs_both_limbs_of_the_pair():
+    ends = np.zeros((3, 5, 3))
+    ends[1, 4] = np.nan        # frame 1: the right leg not shown
+    ends[2, 1] = np.nan        # frame 2: the left arm not shown
+    before = ends.copy()
+    shown = pairs_shown(ends)
+    assert sorted(shown) == ["left_arm", "left_leg", "right_arm", "right_leg"]
+    assert shown["left_leg"].tolist() == shown["right_leg"].tolist() == [True, False, True]
+    assert shown["left_arm"].tolist() == shown["right_arm"].tolist() == [True, True, False]
+    np.testing.assert_array_equal(ends, before, strict=True)

@@ -30,16 +30,15 @@ import logging
 import numpy as np
 
 from ..errors import ReebkinError
-from .bodyparts import (FIVE, LIMB_LINKS, LIMB_NAMES, LIMBS, PAIRS, SPINE_NAMES, SPINE_SHARES,
-                        limb_kind)
+from .bodyparts import FIVE, LIMB_LINKS, LIMB_NAMES, LIMBS, SPINE_NAMES, SPINE_SHARES, limb_kind
 from .chainrefine import refine_chains
 from .endlabels import LABEL_DISTANCE_M, neighbour_labels
 from .framegraph import (branch_paths, frame_branches, label_ends, own_branches, pick_polylines,
                          tree_paths)
 from .ik import ik_chain, rechain, two_link_ik
 from .laterality import SWAP_ARMS, chirality_votes, facing_from_branches
-from .limbroots import (LINE_PRIOR_WEIGHT, mirror_roots, nearest_point_to_lines, proximal_lines,
-                        root_prior)
+from .limbroots import (LINE_PRIOR_WEIGHT, mirror_roots, nearest_point_to_lines, pairs_shown,
+                        proximal_lines, root_frames, root_prior)
 from .linklengths import pooled_lengths, share_sides, split_arm
 from .narrowing import hand_link, own_wrist_arc, wrist_arc
 from .polyline import Resampled, arc_length, arc_point, compass_walk, corners
@@ -62,9 +61,6 @@ _MISSING_ARMS = ("model", "interpolate")
 _PARTS = ("trunk",) + FIVE
 # Below this length (m) a vector has no direction.
 _TINY = 1e-9
-#: Fewest frames whose own graph shows both limbs of a pair from which the pair's roots are
-#: placed; with fewer, every frame that has the limb counts.
-MIN_ROOT_FRAMES = 3
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -204,7 +200,8 @@ def chain_structure(graphs, end_targets, facing=None, *, fallback=None, smooth_w
     spread disagrees with the legs' in most frames. The fixed places below are
     learnt from the frames that show both arms. Hips and shoulders: fixed in
     the trunk frame at the point nearest to the lines of the limb's first
-    straight piece over all frames (:func:`nearest_point_to_lines`), pulled
+    straight piece over the frames whose own graph shows both limbs of the
+    pair (:func:`root_frames`; :func:`nearest_point_to_lines`), pulled
     weakly towards that line's crossing of the trunk level of the pelvis
     (legs) or neck (arms) node; where those lines run more across than up
     the trunk, or hardly agree (:data:`LINE_COHERENCE`), towards the
@@ -474,19 +471,14 @@ def _limb_roots(seen, path, frames, n_links, *, symmetric):
     """Step 6: each limb's root (hip, shoulder) fixed in its trunk frame (frame coordinates).
 
     A pair's roots are placed from the frames whose own graph shows both its
-    limbs (:data:`MIN_ROOT_FRAMES` of them at least): where loose clothes merge
-    the legs, either leg's polyline is the merged column or the deformed
-    model's, and both hips would come to lie on the body's mid-line.
+    limbs (:func:`reebkin.kin.limbroots.root_frames`).
     """
     ok = np.flatnonzero(frames.fit)
-    both = {}
-    for pair in PAIRS:
-        shown = np.all(np.isfinite(seen.own_ends[:, [FIVE.index(b) for b in pair], 0]), axis=1)
-        both.update({b: shown for b in pair})
+    both = pairs_shown(seen.own_ends)
     roots = {}
     for b in LIMBS:
         rot, origin = frames.of(b)
-        use = _root_frames(seen.have[b], frames.fit, both[b])
+        use = root_frames(seen.have[b], frames.fit, both[b])
         pts, dirs, firsts = proximal_lines([seen.polylines[f][b][1:] for f in use], rot[use],
                                            origin[use], n_links[b])
         anchor = path.low if b.endswith("leg") else path.high
@@ -499,22 +491,6 @@ def _limb_roots(seen, path, frames, n_links, *, symmetric):
     if symmetric:
         mirror_roots(roots)
     return roots
-
-
-def _root_frames(have, fit, both):
-    """Frames a limb's root is placed from: those showing both limbs of its pair if enough.
-
-    Examples
-    --------
-    >>> have, fit = np.ones(6, bool), np.array([1, 1, 1, 1, 1, 0], bool)
-    >>> _root_frames(have, fit, np.array([1, 0, 1, 0, 1, 1], bool)).tolist()
-    [0, 2, 4]
-    >>> _root_frames(have, fit, np.array([1, 0, 0, 0, 1, 1], bool)).tolist()
-    [0, 1, 2, 3, 4]
-    """
-    use = np.asarray(have, dtype=bool) & np.asarray(fit, dtype=bool)
-    shown = use & np.asarray(both, dtype=bool)
-    return np.flatnonzero(shown if np.count_nonzero(shown) >= MIN_ROOT_FRAMES else use)
 
 
 def _free_corners(seen, frames, roots, n_links, *, wrist):

@@ -2,9 +2,11 @@
 
 import numpy as np
 
+from .bodyparts import FIVE, PAIRS
 from .polyline import RESAMPLE_M, corners, line_of, resample
 
-__all__ = ['LINE_PRIOR_WEIGHT', 'LINE_COHERENCE', 'nearest_point_to_lines', 'proximal_lines', 'root_prior', 'mirror_roots']
+__all__ = ['LINE_PRIOR_WEIGHT', 'LINE_COHERENCE', 'MIN_ROOT_FRAMES', 'pairs_shown', 'root_frames',
+           'nearest_point_to_lines', 'proximal_lines', 'root_prior', 'mirror_roots']
 
 # Weight of the prior point in the line intersection, per frame, relative to one line: a
 # walking thigh swings widely (its lines meet well), an arm hardly (its lines are nearly
@@ -13,8 +15,76 @@ LINE_PRIOR_WEIGHT = {"leg": 0.01, "arm": 0.3}
 # Length of the mean of a limb's unit line directions below which they disagree too much (more
 # than ~60 degrees about their mean) for the mean line's crossing to place the limb's root.
 LINE_COHERENCE = 0.5
+#: Fewest frames whose own graph shows both limbs of a pair from which the pair's roots are
+#: placed; with fewer, every frame that has the limb counts.
+MIN_ROOT_FRAMES = 3
 # Below this length (m) a vector has no direction.
 _TINY = 1e-9
+
+
+def pairs_shown(own_ends):
+    """Per limb the (F,) frames whose own graph shows both limbs of its pair.
+
+    Parameters
+    ----------
+    own_ends : (F, 5, 3) float64
+        Each frame's end node of each of :data:`~reebkin.kin.bodyparts.FIVE`
+        where its own graph shows the branch (NaN: not shown).
+
+    Returns
+    -------
+    dict str -> (F,) bool
+        One entry per limb (``left_arm`` ... ``right_leg``).
+
+    Examples
+    --------
+    >>> ends = np.zeros((2, 5, 3)); ends[1, 4] = np.nan     # frame 1 lost its right leg
+    >>> {b: v.tolist() for b, v in pairs_shown(ends).items()}["left_leg"]
+    [True, False]
+    """
+    ends = np.asarray(own_ends, dtype=np.float64)
+    out = {}
+    for pair in PAIRS:
+        shown = np.all(np.isfinite(ends[:, [FIVE.index(b) for b in pair], 0]), axis=1)
+        out.update({b: shown for b in pair})
+    return out
+
+
+def root_frames(have, fit, both):
+    """Frames a limb's root is placed from: those showing both limbs of its pair, if enough.
+
+    Parameters
+    ----------
+    have : (F,) bool
+        Frames with a polyline of the limb (its own graph's or the deformed model's).
+    fit : (F,) bool
+        Frames whose trunk frame is known.
+    both : (F,) bool
+        Frames whose own graph shows both limbs of the pair (:func:`pairs_shown`).
+
+    Returns
+    -------
+    (k,) int64
+        ``have & fit & both`` when :data:`MIN_ROOT_FRAMES` frames hold it, else ``have & fit``.
+
+    Notes
+    -----
+    Where loose clothes merge the legs, either leg's polyline is the merged
+    column or the deformed model's, and both hips would come to lie on the
+    body's mid-line (child_rope: 9 mm apart, the near-coincident legs swapping
+    labels in 8 frames; from the frames that show both legs, 38 mm and 3).
+
+    Examples
+    --------
+    >>> have, fit = np.ones(6, bool), np.array([1, 1, 1, 1, 1, 0], bool)
+    >>> root_frames(have, fit, np.array([1, 0, 1, 0, 1, 1], bool)).tolist()
+    [0, 2, 4]
+    >>> root_frames(have, fit, np.array([1, 0, 0, 0, 1, 1], bool)).tolist()
+    [0, 1, 2, 3, 4]
+    """
+    use = np.asarray(have, dtype=bool) & np.asarray(fit, dtype=bool)
+    shown = use & np.asarray(both, dtype=bool)
+    return np.flatnonzero(shown if np.count_nonzero(shown) >= MIN_ROOT_FRAMES else use)
 
 
 def nearest_point_to_lines(points, directions, *, prior=None, weight=0.0):
