@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from reebkin.camera import (Camera, camera_center, load_calibration, project, project_stacked,
-                            save_calibration)
+                            save_calibration, stack_cameras)
 from reebkin.errors import ReebkinError
 
 
@@ -142,3 +142,15 @@ def test_project_without_distortion_is_the_polynomials_bits():
                      K[:, 1, 1, None] * yd + K[:, 1, 2, None]], axis=-1)
     np.testing.assert_array_equal(uv.view(np.int64), want.view(np.int64))
     np.testing.assert_array_equal(z, xc[..., 2])
+
+
+@pytest.mark.parametrize("n", [0, 1, 3])
+def test_stack_cameras_shapes_and_values(n):
+    cams = [Camera(f"c{k}", 4, 4, np.eye(3) * (k + 1), np.full(5, 0.1 * k), np.eye(3),
+                   np.array([0.0, 0.0, k])) for k in range(n)]
+    K, dist, R, t = stack_cameras(cams)
+    assert (K.shape, dist.shape, R.shape, t.shape) == ((n, 3, 3), (n, 5), (n, 3, 3), (n, 3))
+    for k, c in enumerate(cams):
+        np.testing.assert_array_equal(K[k], c.K)
+        np.testing.assert_array_equal(dist[k], c.dist)
+        np.testing.assert_array_equal(t[k], c.t)

@@ -23,7 +23,7 @@ import numpy as np
 from .atomic import write_json
 from .errors import ReebkinError
 
-__all__ = ["Camera", "project", "project_stacked", "camera_center", "load_calibration", "save_calibration", "read_camera_entries",
+__all__ = ["Camera", "project", "project_stacked", "stack_cameras", "camera_center", "load_calibration", "save_calibration", "read_camera_entries",
            "camera_from_entry", "ROTATION_TOL", "FOCAL_MIN"]
 
 # Largest entry of |R^T R - I| of a rotation (a sheared or scaled R has det 1 but fails this).
@@ -102,9 +102,34 @@ def project(camera, points):
     >>> uv
     array([[3., 2.]])
     """
-    uv, z = project_stacked(*(np.asarray(a, dtype=np.float64)[None]
-                              for a in (camera.K, camera.dist, camera.R, camera.t)), points)
+    uv, z = project_stacked(*stack_cameras([camera]), points)
     return uv[0], z[0]
+
+
+def stack_cameras(cameras):
+    """The parameters of C cameras stacked for :func:`project_stacked`.
+
+    Parameters
+    ----------
+    cameras : sequence of Camera
+
+    Returns
+    -------
+    K : (C, 3, 3) float64
+    dist : (C, 5) float64
+    R : (C, 3, 3) float64
+    t : (C, 3) float64
+        C may be 0.
+
+    Examples
+    --------
+    >>> cam = Camera("c", 4, 4, np.eye(3), np.zeros(5), np.eye(3), np.zeros(3))
+    >>> [a.shape for a in stack_cameras([cam, cam])]
+    [(2, 3, 3), (2, 5), (2, 3, 3), (2, 3)]
+    """
+    shapes = {"K": (3, 3), "dist": (5,), "R": (3, 3), "t": (3,)}
+    return tuple(np.array([getattr(c, name) for c in cameras], dtype=np.float64).reshape(-1, *shape)
+                 for name, shape in shapes.items())
 
 
 def project_stacked(K, dist, R, t, points):

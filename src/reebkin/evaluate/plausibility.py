@@ -25,7 +25,7 @@ squared (the quality stage passes millimetres: mm/s^2).
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..camera import project_stacked
+from ..camera import project_stacked, stack_cameras
 from ..hull.silhouette import distance_to_silhouette
 
 __all__ = ["SILHOUETTE_TOLERANCE_M", "HULL_TOLERANCE_M", "BONE_SAMPLES", "SilhouetteDistance",
@@ -78,9 +78,7 @@ def _project_all(cameras, points):
     operations per camera); one call for all spares fifteen calls' overhead per frame
     and method, most of a projection of a frame's few joints.
     """
-    stacked = [np.array([getattr(c, name) for c in cameras], dtype=np.float64)
-               for name in ("K", "dist", "R", "t")]
-    return project_stacked(*stacked, points)
+    return project_stacked(*stack_cameras(cameras), points)
 
 
 class SilhouetteDistance:

@@ -13,7 +13,7 @@ respect to the point.
 import numpy as np
 from scipy.ndimage import map_coordinates
 
-from ..camera import project_stacked
+from ..camera import project_stacked, stack_cameras
 from ..hull.silhouette import distance_to_silhouette
 
 __all__ = ["SilhouetteField"]
@@ -88,10 +88,7 @@ class SilhouetteField:
                                         mode="edge") for t in tables]).astype(np.float64) \
             if tables else np.zeros((0, 1, 1))
         self._size = size
-        self._R = np.array([c.R for c in self.cameras], dtype=np.float64).reshape(-1, 3, 3)
-        self._t = np.array([c.t for c in self.cameras], dtype=np.float64).reshape(-1, 3)
-        self._K = np.array([c.K for c in self.cameras], dtype=np.float64).reshape(-1, 3, 3)
-        self._dist = np.array([c.dist for c in self.cameras], dtype=np.float64).reshape(-1, 5)
+        self._K, self._dist, self._R, self._t = stack_cameras(self.cameras)
         self._f = self._K[:, [0, 1], [0, 1]]                                   # (fx, fy)
         # A pixel distance d at depth z is d z / focal metres across the ray.
         self._focal = 0.5 * (self._f[:, 0] + self._f[:, 1])
