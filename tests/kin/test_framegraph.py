@@ -52,6 +52,31 @@ def test_frame_branches_partial_labels_and_facing_from_spread():
     assert np.all(np.isnan(none))
 
 
+def _merged_legs():
+    """Head, two arms, and one leg column from the pelvis (z 1) down to a single foot."""
+    nodes = np.array([[0, 0, 2.0], [0, 0, 1.5], [-0.5, 0, 1.5], [0.5, 0, 1.5], [0, 0, 1.0],
+                      [0, 0, 0.5], [0, 0, 0]])
+    edges = np.array([[0, 1], [1, 2], [1, 3], [1, 4], [4, 5], [5, 6]])
+    targets = np.array([[0, 0, 2.0], [-0.5, 0, 1.5], [0.5, 0, 1.5], [-0.1, 0, 0], [0.1, 0, 0]])
+    return nodes, edges, targets
+
+
+def test_frame_branches_never_stands_a_lost_leg_in_at_the_found_foot():
+    nodes, edges, targets = _merged_legs()
+    got = frame_branches(nodes, edges, targets, max_distance=0.15)
+    # One foot, found by the nearer target; the other leg's stand-in is the nearest node that
+    # is not that foot (the knee), so the found leg keeps a link and the trunk stops above it.
+    assert sorted(got) == ["head", "left_arm", "left_leg", "right_arm", "trunk"]
+    assert got["left_leg"].tolist() == [[0, 0, 0.5], [0, 0, 0]]
+    assert got["trunk"].tolist() == [[0, 0, 0.5], [0, 0, 1.0], [0, 0, 1.5]]
+
+
+def test_frame_branches_of_a_graph_of_found_ends_only_has_no_trunk():
+    nodes = np.array([[0.0, 0, 0], [0, 0, 1]])
+    targets = np.array([[0, 0, 1.0], [9, 9, 9], [9, 9, 9], [0, 0, 0], [9, 9, 9]])
+    assert frame_branches(nodes, np.array([[0, 1]]), targets, max_distance=0.1) is None
+
+
 def _star():
     nodes = np.array([[0.0, 0, 0], [0, 1, 0], [0, 2, 0], [-1, 1, 0], [1, 1, 0],
                       [-1, -1, 0], [1, -1, 0]])

@@ -212,7 +212,8 @@ def frame_branches(nodes, edges, targets, *, max_distance=None):
         ``trunk`` (pelvis node to neck node) and the branches whose end node
         was found; None when no trunk is found. A missing end (an arm
         touching the torso) is stood in for by the node nearest its target
-        to find the trunk's nodes, its branch left out.
+        that is not a found end, to find the trunk's nodes, its branch left
+        out.
 
     Examples
     --------
@@ -231,9 +232,17 @@ def frame_branches(nodes, edges, targets, *, max_distance=None):
     if ends is None:
         return None
     full = dict(ends)
+    # A stand-in is never a found branch's end node: two branches meeting at that end (merged
+    # legs ending in one foot) would leave the found branch without length and run the trunk
+    # down to the foot.
+    free = np.ones(len(nodes), dtype=bool)
+    free[list(ends.values())] = False
+    if len(ends) < len(FIVE) and not np.any(free):
+        return None
     for k, b in enumerate(FIVE):
         if b not in full:
-            full[b] = int(np.argmin(np.linalg.norm(nodes - targets[k], axis=1)))
+            d = np.linalg.norm(nodes - targets[k], axis=1)
+            full[b] = int(np.argmin(np.where(free, d, np.inf)))
     paths = branch_paths(len(nodes), edges, full, nodes=nodes)
     if paths is None:
         return None
