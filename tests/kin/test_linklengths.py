@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reebkin.kin.linklengths import ARM_RATIO, ARM_RATIO_RANGE, pooled_lengths, share_sides, split_arm
+from reebkin.kin.linklengths import (ARM_RATIO, ARM_RATIO_RANGE, longer_half, pooled_lengths, share_sides,
+                                     split_arm)
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -21,6 +22,46 @@ def test_chain_lengths_from_sliding_frames_are_true():
         nodes = sliding_nodes(np.array([root, elbow, end]), 0.04, rng.uniform(0, 0.04))
         polys.append(np.vstack([root, nodes[1:]]))
     np.testing.assert_allclose(pooled_lengths(polys, 2), [0.3, 0.25], atol=0.01)
+
+
+def _arm_frames(n_cut):
+    """Nine bent two-link arms (0.3 + 0.25 m) and `n_cut` whose branch ends at the elbow."""
+    rng = np.random.default_rng(2)
+    polys = []
+    for angle in np.linspace(0.3, 1.2, 9):
+        root, elbow, end = bent(angle)
+        nodes = sliding_nodes(np.array([root, elbow, end]), 0.04, rng.uniform(0, 0.04))
+        polys.append(np.vstack([root, nodes[1:]]))
+    for k in range(n_cut):
+        root, elbow, _ = bent(0.5)
+        stub = elbow + np.array([0.01 * k, -0.02, 0.0])    # the forearm against the torso
+        polys.append(np.vstack([root, sliding_nodes(np.array([root, elbow, stub]), 0.04, 0.02)[1:]]))
+    return polys
+
+
+def test_lengths_measured_in_the_longer_half_ignore_branches_cut_short():
+    # Ten of nineteen frames end at the elbow: over every frame the forearm is lost.
+    polys = _arm_frames(n_cut=10)
+    assert pooled_lengths(polys, 2)[1] < 0.15
+    keep = longer_half(polys)
+    assert set(range(9)) <= set(keep.tolist()) and len(keep) == 10    # the median: the longest cut one
+    # Within 2 cm: the corners' shares are still chosen over every frame, the cut ones too.
+    np.testing.assert_allclose(pooled_lengths(polys, 2, measure=keep), [0.3, 0.25], atol=0.02)
+    # Measuring every frame is the default; measuring none gives the degenerate lengths.
+    np.testing.assert_array_equal(pooled_lengths(polys, 2, measure=np.arange(len(polys))),
+                                  pooled_lengths(polys, 2))
+    assert np.all(pooled_lengths(polys, 2, measure=np.zeros(0, dtype=np.int64)) < 1e-6)
+
+
+@pytest.mark.parametrize("polys, expected", [
+    ([], []),
+    ([np.zeros((1, 3))], [0]),
+    ([np.zeros((1, 3)), np.array([[0.0, 0, 0], [0, 1, 0]])], [1]),
+    ([np.array([[0.0, 0, 0], [0, 1, 0]])] * 3, [0, 1, 2]),
+])
+def test_longer_half_edge_cases(polys, expected):
+    got = longer_half(polys)
+    assert got.dtype == np.int64 and got.tolist() == expected
 
 
 def test_pooled_lengths_let_the_bent_frames_decide():

@@ -52,3 +52,14 @@ def test_hand_link_takes_the_found_wrist_or_the_anthropometric_share():
     assert hand == pytest.approx(HAND_SHARE * 0.5)
     hand_area_none, _, _ = hand_link(free, polys, have, 2, [float("nan")], "area")
     assert hand_area_none == pytest.approx(HAND_SHARE * 0.5)
+
+
+def test_hand_link_lengths_ignore_frames_cut_short_at_the_elbow():
+    # Four frames of a 0.5 m straight arm and three whose branch stops at 0.2 m: the arm's
+    # links (0.5 m less the 0.09 m hand) come from the longer frames only.
+    full = np.c_[np.zeros(11), -np.linspace(0.0, 0.5, 11), np.zeros(11)]
+    short = np.c_[np.zeros(5), -np.linspace(0.0, 0.2, 5), np.zeros(5)]
+    polys = [full, short, full, short, full, short, full]
+    free, have = np.full((7, 3, 3), np.nan), np.ones(7, dtype=bool)
+    _, length, _ = hand_link(free, polys, have, 2, [0.09] * 4, "area")
+    assert length[:2].sum() == pytest.approx(0.41, abs=1e-6)

@@ -39,7 +39,7 @@ from .ik import ik_chain, rechain, two_link_ik
 from .laterality import SWAP_ARMS, chirality_votes, facing_from_branches
 from .limbroots import (LINE_PRIOR_WEIGHT, mirror_roots, nearest_point_to_lines, pairs_shown,
                         proximal_lines, root_frames, root_prior)
-from .linklengths import pooled_lengths, share_sides, split_arm
+from .linklengths import longer_half, pooled_lengths, share_sides, split_arm
 from .narrowing import hand_link, own_wrist_arc, wrist_arc
 from .polyline import Resampled, arc_length, arc_point, compass_walk, corners
 from .refine import RefineWeights
@@ -569,8 +569,10 @@ def _limb_lengths(seen, free, polys, searches, n_links, *, wrist, arm_split, sym
             notes.append(f"{b}: hand link {1000 * hand:.0f} mm ({wrist})")
         else:
             have = np.flatnonzero(seen.have[b])
-            length = pooled_lengths([polys[b][f] for f in have], n_links[b],
-                                    resampled=[searches[b][f] for f in have])
+            lines = [polys[b][f] for f in have]
+            # An arm against the torso cuts its branch short; a leg ends at its foot.
+            length = pooled_lengths(lines, n_links[b], resampled=[searches[b][f] for f in have],
+                                    measure=longer_half(lines) if kind == "arm" else None)
         if arm_split and kind == "arm" and len(length) >= 2:
             length, note = split_arm(length)
             if note:

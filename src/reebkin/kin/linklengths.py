@@ -1,17 +1,19 @@
 """Link lengths of a limb chain, common to all frames.
 
 Each limb is cut into its rigid pieces at arc-length shares common to all
-frames (:func:`pooled_lengths`); an arm whose bend was seldom seen is split at
-the human ratio (:func:`split_arm`), and a symmetric body shares its lengths
-left and right (:func:`share_sides`).
+frames (:func:`pooled_lengths`), an arm's over the frames that show it longer
+(:func:`longer_half`); an arm whose bend was seldom seen is split at the human
+ratio (:func:`split_arm`), and a symmetric body shares its lengths left and
+right (:func:`share_sides`).
 """
 
 import numpy as np
 
 from .bodyparts import PAIRS
-from .polyline import Resampled
+from .polyline import Resampled, arc_length
 
-__all__ = ['POOLED_SHARES', 'ARM_RATIO', 'ARM_RATIO_RANGE', 'pooled_lengths', 'split_arm', 'share_sides']
+__all__ = ['POOLED_SHARES', 'ARM_RATIO', 'ARM_RATIO_RANGE', 'pooled_lengths', 'longer_half',
+           'split_arm', 'share_sides']
 
 # Steps of the arc-length shares at which a limb's inner corners are sought in every frame.
 POOLED_SHARES = 60
@@ -24,7 +26,7 @@ ARM_RATIO_RANGE = (0.8, 1.6)
 _TINY = 1e-9
 
 
-def pooled_lengths(polylines, n_links, *, resampled=None):
+def pooled_lengths(polylines, n_links, *, resampled=None, measure=None):
     """Link lengths of a limb from inner corners at arc-length shares common to all frames.
 
     Parameters
@@ -35,6 +37,10 @@ def pooled_lengths(polylines, n_links, *, resampled=None):
     resampled : sequence of reebkin.kin.polyline.Resampled, optional
         The polylines already resampled (as :func:`reebkin.kin.polyline.corners`
         does, which computed their costs), same order.
+    measure : (m,) int64, optional
+        The frames (indices into `polylines`) whose corner distances give the
+        lengths (:func:`longer_half`); default every frame. The corners'
+        shares are chosen over every frame either way.
 
     Returns
     -------
@@ -63,7 +69,7 @@ def pooled_lengths(polylines, n_links, *, resampled=None):
         if n < n_links + 2:
             continue
         idx = np.round(grid * (n - 1)).astype(np.int64)
-        kept.append((q, idx))
+        kept.append((i, q, idx))
         if n_links == 1:
             continue
         # Degenerate splits (a corner on an end or on the other corner) cost the most
@@ -79,11 +85,58 @@ def pooled_lengths(polylines, n_links, *, resampled=None):
     if not kept:
         return np.full(n_links, _TINY)
     inner = () if n_links == 1 else np.unravel_index(int(np.argmin(total)), np.shape(total))
+    chosen = None if measure is None else set(np.asarray(measure, dtype=np.int64).tolist())
     lengths = []
-    for q, idx in kept:
-        pts = np.vstack([q[:1], q[[idx[k] for k in inner]], q[-1:]])
-        lengths.append(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+    for i, q, idx in kept:
+        if chosen is None or i in chosen:
+            pts = np.vstack([q[:1], q[[idx[k] for k in inner]], q[-1:]])
+            lengths.append(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+    if not lengths:
+        return np.full(n_links, _TINY)
     return np.maximum(np.median(np.array(lengths), axis=0), _TINY)
+
+
+def longer_half(polylines):
+    """The frames whose limb polyline is at least as long as the median one.
+
+    Parameters
+    ----------
+    polylines : sequence of (k_f, 3) float64
+        Per frame the limb's polyline from its root joint.
+
+    Returns
+    -------
+    (n,) int64
+        Indices into `polylines`, increasing; empty for no polylines.
+
+    Notes
+    -----
+    A limb's links keep their lengths, but its branch in a frame's Reeb graph
+    can be cut short: a forearm lying against the torso leaves the arm's
+    branch ending at the elbow, in a third of CMU 131_01's frames and two
+    fifths of dance_a's. Pooled over every frame, those frames shorten the
+    arm (dance_a's forearm 202 mm against 259). A branch is seldom made longer
+    than its limb (a path round a loop is left to the deformed model,
+    :data:`reebkin.kin.framegraph.BRANCH_RATIO`), so an arm's lengths are
+    measured in the longer half of its frames (:func:`pooled_lengths`'
+    `measure`), where its corners lie at the shares chosen over every frame:
+    a bent frame's polyline cuts the elbow's corner, is a little shorter and
+    must still place the elbow. No constant: the median.
+    Chosen on the development datasets by leave-one-clip-out over the
+    shortest share left out (0, 1/4, 1/2: 1/2 in all nine folds); the legs,
+    whose feet are always end-points, are pooled over every frame (the
+    dress's merged legs lost 7.8 mm Edist when theirs were not).
+
+    Examples
+    --------
+    >>> line = lambda n: np.c_[np.zeros(n), -0.1 * np.arange(n), np.zeros(n)]
+    >>> longer_half([line(6), line(3), line(6), line(5)]).tolist()
+    [0, 2]
+    """
+    if len(polylines) == 0:
+        return np.zeros(0, dtype=np.int64)
+    arcs = np.array([arc_length(p) if len(p) > 1 else 0.0 for p in polylines])
+    return np.flatnonzero(arcs >= np.median(arcs)).astype(np.int64)
 
 
 def split_arm(length):

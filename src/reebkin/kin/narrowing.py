@@ -8,7 +8,7 @@ joint (:func:`hand_link`).
 
 import numpy as np
 
-from .linklengths import pooled_lengths
+from .linklengths import longer_half, pooled_lengths
 from .polyline import Resampled, arc_length, corners, cut
 from .tracks import interp_invalid
 
@@ -84,7 +84,9 @@ def hand_link(free, polys, have, n_links, arcs, wrist):
     The arm proper (root to wrist, `n_links` links) is each frame's polyline
     cut at the wrist, the wrist sitting the hand's median arc length before
     the end node; its link lengths come from :func:`pooled_lengths` over
-    those cut polylines, its per-frame corners from :func:`corners`.
+    those cut polylines, measured in their longer half (:func:`longer_half`:
+    a forearm against the torso cuts the branch short), its per-frame corners
+    from :func:`corners`.
     """
     total = np.array([arc_length(polys[f]) for f in np.flatnonzero(have)])
     found = np.asarray(arcs, dtype=np.float64)
@@ -102,7 +104,7 @@ def hand_link(free, polys, have, n_links, arcs, wrist):
             else arms[-1][0]
         track[f, -1] = poly[-1]
     track = interp_invalid(track, have)
-    arm_lengths = pooled_lengths(arms, n_links, resampled=searches)
+    arm_lengths = pooled_lengths(arms, n_links, resampled=searches, measure=longer_half(arms))
     hand = float(np.median(np.linalg.norm(track[have, -1] - track[have, -2], axis=1)))
     return hand, np.r_[arm_lengths, max(hand, _TINY)], track
 
