@@ -14,19 +14,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _limbs import bent, sliding_nodes  # noqa: E402
 
 
-def test_chain_lengths_from_sliding_frames_are_true():
-    rng = np.random.default_rng(0)
-    polys = []
-    for angle in np.linspace(0.3, 1.2, 9):
-        root, elbow, end = bent(angle)
-        nodes = sliding_nodes(np.array([root, elbow, end]), 0.04, rng.uniform(0, 0.04))
-        polys.append(np.vstack([root, nodes[1:]]))
-    np.testing.assert_allclose(pooled_lengths(polys, 2), [0.3, 0.25], atol=0.01)
-
-
-def _arm_frames(n_cut):
+def _arm_frames(n_cut, seed):
     """Nine bent two-link arms (0.3 + 0.25 m) and `n_cut` whose branch ends at the elbow."""
-    rng = np.random.default_rng(2)
+    rng = np.random.default_rng(seed)
     polys = []
     for angle in np.linspace(0.3, 1.2, 9):
         root, elbow, end = bent(angle)
@@ -39,9 +29,13 @@ def _arm_frames(n_cut):
     return polys
 
 
+def test_chain_lengths_from_sliding_frames_are_true():
+    np.testing.assert_allclose(pooled_lengths(_arm_frames(0, seed=0), 2), [0.3, 0.25], atol=0.01)
+
+
 def test_lengths_measured_in_the_longer_half_ignore_branches_cut_short():
     # Ten of nineteen frames end at the elbow: over every frame the forearm is lost.
-    polys = _arm_frames(n_cut=10)
+    polys = _arm_frames(10, seed=2)
     assert pooled_lengths(polys, 2)[1] < 0.15
     keep = longer_half(polys)
     assert set(range(9)) <= set(keep.tolist()) and len(keep) == 10    # the median: the longest cut one
