@@ -54,12 +54,16 @@ def test_hand_link_takes_the_found_wrist_or_the_anthropometric_share():
     assert hand_area_none == pytest.approx(HAND_SHARE * 0.5)
 
 
+def _straight(length, n=11):
+    return np.c_[np.zeros(n), -np.linspace(0.0, length, n), np.zeros(n)]
+
+
 def test_hand_link_lengths_ignore_frames_cut_short_at_the_elbow():
-    # Four frames of a 0.5 m straight arm and three whose branch stops at 0.2 m: the arm's
-    # links (0.5 m less the 0.09 m hand) come from the longer frames only.
-    full = np.c_[np.zeros(11), -np.linspace(0.0, 0.5, 11), np.zeros(11)]
-    short = np.c_[np.zeros(5), -np.linspace(0.0, 0.2, 5), np.zeros(5)]
-    polys = [full, short, full, short, full, short, full]
+    # Three frames of a 0.5 m straight arm and four (the majority, so that pooling every frame
+    # would give their lengths) whose branch stops at 0.18-0.24 m: the arm's links (0.5 m less
+    # the 0.09 m hand) come from the longer half only.
+    polys = [_straight(0.18), _straight(0.5), _straight(0.2), _straight(0.5), _straight(0.22),
+             _straight(0.5), _straight(0.24)]
     free, have = np.full((7, 3, 3), np.nan), np.ones(7, dtype=bool)
     _, length, _ = hand_link(free, polys, have, 2, [0.09] * 4, "area")
     assert length[:2].sum() == pytest.approx(0.41, abs=1e-6)

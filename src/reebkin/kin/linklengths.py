@@ -122,10 +122,14 @@ def longer_half(polylines):
     `measure`), where its corners lie at the shares chosen over every frame:
     a bent frame's polyline cuts the elbow's corner, is a little shorter and
     must still place the elbow. No constant: the median.
-    Chosen on the development datasets by leave-one-clip-out over the
-    shortest share left out (0, 1/4, 1/2: 1/2 in all nine folds); the legs,
-    whose feet are always end-points, are pooled over every frame (the
-    dress's merged legs lost 7.8 mm Edist when theirs were not).
+    Chosen on the nine development datasets with ground truth (the walks,
+    dance_a, CMU 131_01, the body variants) by leave-one-clip-out: on in all
+    nine folds, and the share left out (0, 1/4, 1/2, tried with the shares
+    from the kept frames) 1/2 in all nine; child_rope and the regression
+    clips only measured it. The legs, whose feet are always end-points, are
+    pooled over every frame: measured in the longer half too (that first
+    form), the dress's merged legs gave 51.1 mm Edist against 44.5 with the
+    arms alone.
 
     Examples
     --------
