@@ -190,17 +190,24 @@ def test_silhouettes_alone_bring_a_bent_arm_back_inside_every_view():
                                atol=1e-12)
 
 
-def test_a_pose_consistent_with_the_data_is_left_where_it_is():
-    # Do no harm: bones inside the hull (deep enough) and every silhouette: nothing moves.
+@pytest.mark.parametrize("on_axis", [False, True])
+def test_a_pose_consistent_with_the_data_is_left_where_it_is(on_axis):
+    # Do no harm: bones inside the hull (deep enough) and every silhouette, and, with the
+    # coverage term, every voxel within a bone's thickness of it: nothing moves.
     from reebkin.kin.silhouettefield import SilhouetteField
 
     occ, origin = _capsule(A, B, 0.05)
     cams = [_look_at(e, CENTRE, cid=f"c{k}") for k, e in enumerate(EYES)]
     views = SilhouetteField(cams, _silhouettes(occ, cams))
-    start = np.array([[0.12, 0.16, 0.15], [0.37, 0.14, 0.16], [0.62, 0.15, 0.14]])
-    start[2] = start[1] + 0.25 * (start[2] - start[1]) / np.linalg.norm(start[2] - start[1])
-    out = fit_frame(start, PARENTS, LENGTHS, VolumeField(occ, origin, VOXEL),
-                    np.array([0.0, 0.02, 0.02]), silhouettes=views)
+    if on_axis:
+        start, radii, weights = np.array([A, 0.5 * (A + B), B]), np.array([0.0, 0.05, 0.05]), None
+    else:
+        # Off the axis, thin bones leave voxels unexplained: only inside and silhouettes apply.
+        start = np.array([[0.12, 0.16, 0.15], [0.37, 0.14, 0.16], [0.62, 0.15, 0.14]])
+        start[2] = start[1] + 0.25 * (start[2] - start[1]) / np.linalg.norm(start[2] - start[1])
+        radii, weights = np.array([0.0, 0.02, 0.02]), ShapeFitWeights(coverage=0.0)
+    out = fit_frame(start, PARENTS, LENGTHS, VolumeField(occ, origin, VOXEL), radii,
+                    silhouettes=views, weights=weights)
     np.testing.assert_allclose(out, start, atol=2e-3)
 
 
@@ -246,3 +253,30 @@ def test_fit_volumes_in_parallel_equals_one_process():
     np.testing.assert_array_equal(one, two)
     # The end joint, which started 0.07 m above the capsule, is pulled to within a voxel of it.
     assert np.all(VolumeField(occ, origin, VOXEL)(two[:, 2])[0] < VOXEL)
+
+
+@pytest.mark.parametrize("turn_deg", [25, 35])
+def test_coverage_straightens_a_forearm_turned_into_the_torso(turn_deg):
+    # An arm glued along a trunk: a forearm turned into the trunk is inside the hull, so only
+    # the coverage term (the arm's own voxels left unexplained) says where it belongs.
+    shape = (75, 40, 30)
+    trunk, _ = _capsule(A, B, 0.05, shape=shape)
+    arm, _ = _capsule(np.array([0.6, 0.24, 0.15]), np.array([0.26, 0.24, 0.15]), 0.035,
+                      shape=shape)
+    field = VolumeField(trunk | arm, np.zeros(3), VOXEL)
+    parents = np.array([-1, 0, 1, 2, 3, 4])
+    lengths = np.array([0.0, 0.25, 0.25, 0.09, 0.17, 0.17])
+    radii = np.array([0.0, 0.05, 0.05, 0.035, 0.035, 0.035])
+    elbow, turn = np.array([0.43, 0.24, 0.15]), np.radians(turn_deg)
+    start = np.array([A, 0.5 * (A + B), B, [0.6, 0.24, 0.15], elbow,
+                      elbow + 0.17 * np.array([-np.cos(turn), -np.sin(turn), 0.0])])
+    # Inside the hull to its resolution (the crease where the arm meets the trunk aside).
+    assert np.all(field(_bones(start[3:]))[0] < VOXEL)
+    hand = np.array([0.26, 0.24, 0.15])
+    kept = fit_frame(start, parents, lengths, field, radii,
+                     weights=ShapeFitWeights(coverage=0.0))
+    covered = fit_frame(start, parents, lengths, field, radii)
+    assert np.linalg.norm(kept[5] - hand) > 0.08
+    assert np.linalg.norm(covered[5] - hand) < 0.025
+    # The trunk, whose voxels are explained, stays where it was.
+    np.testing.assert_allclose(covered[:3], start[:3], atol=0.01)

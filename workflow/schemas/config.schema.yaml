@@ -807,6 +807,14 @@ properties:
           the body; it needs the hulls (reebkin integrate --hulls) and reads the silhouettes the hull
           was carved from (--silhouettes). ''none'' keeps the Reeb-graph joints.'
         default: volume
+      chain_pose_coverage:
+        type: number
+        minimum: 0.0
+        description: 'Method ''chains'' with chain_pose_fit ''volume'': weight of the coverage term (reebkin.kin.shapefit.ShapeFitWeights.coverage):
+          hull voxels farther from every bone than its thickness pull the nearest bone to them, which
+          places a limb the Reeb graph lost (an arm against the torso) in its own voxels; 0 leaves the
+          bones only inside the hull and silhouettes.'
+        default: 3.0
       chain_pose_smooth:
         type: boolean
         description: 'Method ''chains'' with chain_pose_fit ''volume'': smooth the fitted joints in time

@@ -37,7 +37,7 @@ from .intervallabels import TRAVEL_AGREEMENT_DEG, consistent_labels
 from .intervallabels import end_tracks as _end_tracks
 from .intervallabels import travel_facing as _travel_facing
 from .rigid import minimal_rotation
-from .shapefit import fit_volumes
+from .shapefit import ShapeFitWeights, fit_volumes
 from .tracks import smooth_tracks
 
 __all__ = ["IntegrateParams", "KinematicStructure", "choose_branches", "carry_points", "human_trunk",
@@ -310,7 +310,7 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
     if params.chain_pose_fit == "volume":
         positions = _volume_fit(cs, volumes,
                                 pose_window=params.chain_smooth if params.chain_pose_smooth else 0,
-                                workers=workers)
+                                coverage=params.chain_pose_coverage, workers=workers)
         notes = notes + ("joints fitted into each frame's visual hull (chain_pose_fit 'volume')",)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
@@ -321,14 +321,15 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
                               chosen={}, notes=notes)
 
 
-def _volume_fit(cs, volumes, *, pose_window, workers):
+def _volume_fit(cs, volumes, *, pose_window, coverage, workers):
     """The chains joints fitted into each frame's hull (:func:`reebkin.kin.shapefit.fit_volumes`).
 
     The pelvis (first spine joint, hips) and the thorax (last spine joint,
     neck, shoulders) keep their shapes, as in the chains refinement; the
     links' thicknesses are learnt from the frames whose own graph shows
-    their branch. With a `pose_window` the fitted joints are then smoothed in
-    time (``chain_pose_smooth``).
+    their branch; `coverage` is the coverage term's weight. With a
+    `pose_window` the fitted joints are then smoothed in time
+    (``chain_pose_smooth``).
     """
     index = {n: j for j, n in enumerate(cs.names)}
     shown = {} if cs.own_ends is None else \
@@ -338,7 +339,8 @@ def _volume_fit(cs, volumes, *, pose_window, workers):
     spine = trunk[1:-1] or trunk[:1]
     groups = [[index[n] for n in g if n in index] for g in rigid_groups(spine)]
     fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, observed=observed,
-                            rigid_groups=groups, workers=workers)
+                            rigid_groups=groups, weights=ShapeFitWeights(coverage=coverage),
+                            workers=workers)
     if pose_window:
         fitted = impose_lengths(smooth_tracks(fitted, window=pose_window), cs.parents,
                                 cs.lengths)

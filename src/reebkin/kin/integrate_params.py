@@ -11,6 +11,7 @@ only ones: the config schema and config/README.md are generated from them.
 import dataclasses
 
 from ..params import param
+from .shapefit import ShapeFitWeights
 
 __all__ = ["IntegrateParams", "chain_options", "METHODS", "TRUNKS", "POSE_FITS", "BVH_ORDERS"]
 
@@ -108,6 +109,14 @@ class IntegrateParams:
                                 "--hulls) and reads the silhouettes the hull was carved from "
                                 "(--silhouettes). 'none' keeps the Reeb-graph joints.",
                                 choices=POSE_FITS)
+    chain_pose_coverage: float = param(ShapeFitWeights.coverage, "Method 'chains' with "
+                                       "chain_pose_fit 'volume': weight of the coverage term "
+                                       "(reebkin.kin.shapefit.ShapeFitWeights.coverage): hull "
+                                       "voxels farther from every bone than its thickness pull "
+                                       "the nearest bone to them, which places a limb the Reeb "
+                                       "graph lost (an arm against the torso) in its own voxels; "
+                                       "0 leaves the bones only inside the hull and silhouettes.",
+                                       minimum=0.0)
     chain_pose_smooth: bool = param(False, "Method 'chains' with chain_pose_fit 'volume': smooth "
                                     "the fitted joints in time (the chain_smooth window). The fit "
                                     "starts from joints already smoothed; smoothing its result "

@@ -50,8 +50,10 @@ log = logging.getLogger(__name__)
 _TINY = 1e-9
 #: Samples per bone at which the inside term is evaluated (evenly, the child joint included).
 BONE_SAMPLES = 5
-#: Hull voxels each frame's coverage term samples (a fixed stride over the occupied ones).
-COVERAGE_SAMPLES = 400
+#: Hull voxels each frame's coverage term samples (a fixed stride over the occupied ones):
+#: about one per 50 cm^3 of an adult's hull, a dozen or more on a forearm. CMU 131_01's Edist
+#: with 400, 1500 and 4000 samples (coverage weight 3): 33.60, 33.10 and 32.78 mm.
+COVERAGE_SAMPLES = 1500
 #: Share of a link's learnt thickness its bone must lie inside the hull.
 DEPTH_SHARE = 0.5
 #: Distance (m, at the sample's depth) outside a camera's silhouette a bone sample may lie
@@ -75,11 +77,16 @@ FIT_TOLERANCE = 1e-4
 class ShapeFitWeights:
     """Square roots of the weights of the terms of :func:`fit_frame` (per metre).
 
-    The data terms (inside, silhouettes) are zero where the bones already
-    agree with the frame's data; the anchor term (prior) holds the
+    The data terms (inside, silhouettes, coverage) are zero where the bones
+    already agree with the frame's data; the anchor term (prior) holds the
     joints where they are. So a joint is moved only as far as the data
     demand ("do no harm"): a joint of a bone outside the body by ``d`` moves
     about ``d`` times ``inside**2 / (inside**2 + prior**2)``.
+
+    The inside and silhouette terms say where a bone may not be; only the
+    coverage term says where a limb is when the frame's Reeb graph lost it
+    (a forearm against the torso lies inside the hull and every silhouette
+    wherever it is folded, but leaves its own voxels unexplained).
 
     Attributes
     ----------
@@ -96,7 +103,7 @@ class ShapeFitWeights:
 
     inside: float = 1.0
     silhouette: float = 1.0
-    coverage: float = 0.0
+    coverage: float = 3.0
     prior: float = 0.1
 
 
