@@ -235,11 +235,16 @@ def _coverage(q, x, per_joint, parents, links, radii):
     on = rc > 0.0
     if per_joint is None:
         return np.where(on, rc, 0.0), None
-    u = gap[rows, k] / np.maximum(dist[rows, k], _TINY)[:, None]
-    sk = s[rows, k]
-    dq = -((1.0 - sk)[:, None, None] * per_joint[parents[links][k]]
-           + sk[:, None, None] * per_joint[links[k]])
-    return np.where(on, rc, 0.0), on[:, None] * np.einsum("qc,qcn->qn", u, dq)
+    # Most voxels are explained: their rows of the Jacobian are zero and are not computed.
+    hit = np.flatnonzero(on)
+    kh = k[hit]
+    u = gap[hit, kh] / np.maximum(dist[hit, kh], _TINY)[:, None]
+    sk = s[hit, kh]
+    dq = -((1.0 - sk)[:, None, None] * per_joint[parents[links][kh]]
+           + sk[:, None, None] * per_joint[links[kh]])
+    jac = np.zeros((len(q), per_joint.shape[-1]))
+    jac[hit] = np.einsum("qc,qcn->qn", u, dq)
+    return np.where(on, rc, 0.0), jac
 
 
 def _soft_l1(r, scale):
