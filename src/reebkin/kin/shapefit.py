@@ -97,6 +97,9 @@ class ShapeFitWeights:
         Per bone and camera: bone samples outside the camera's silhouette.
     coverage : float
         Hull voxels farther from every bone than its thickness (per term mean).
+        3 was chosen on the development datasets (README, "Generalisation ...
+        (session 12)": 1, 3 and 10 against off; 10 does as well held out but
+        costs the silhouettes and child_rope's left/right labels).
     prior : float
         Per joint: against the chains solution of the frame.
     """
