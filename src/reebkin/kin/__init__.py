@@ -31,7 +31,8 @@ model's drift; ``polyline``: corners and fixed-length steps along a branch;
 ``ik``: two-link inverse kinematics; ``tracks``: smoothing and gaps over the
 frames; ``chainrefine``: every frame fitted together; ``refine``: one frame's
 joints fitted to its branches; ``shapefit``: a frame's joints fitted into its
-own visual hull; ``silhouettefield``: distance from a frame's silhouettes.
+own visual hull (``shapeweights``: its terms' weights); ``silhouettefield``:
+distance from a frame's silhouettes.
 """
 
 import lazy_loader

@@ -11,7 +11,7 @@ only ones: the config schema and config/README.md are generated from them.
 import dataclasses
 
 from ..params import param
-from .shapefit import ShapeFitWeights
+from .shapeweights import ShapeFitWeights
 
 __all__ = ["IntegrateParams", "chain_options", "METHODS", "TRUNKS", "POSE_FITS", "BVH_ORDERS"]
 

@@ -37,6 +37,7 @@ from scipy.spatial.transform import Rotation
 from .articulation import impose_lengths
 from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
 from .parallel import map_frames
+from .shapeweights import ShapeFitWeights
 from .silhouettefield import SilhouetteField
 from .volumefield import VolumeField
 from .tracks import median_pair_distances
@@ -50,9 +51,10 @@ log = logging.getLogger(__name__)
 _TINY = 1e-9
 #: Samples per bone at which the inside term is evaluated (evenly, the child joint included).
 BONE_SAMPLES = 5
-#: Hull voxels each frame's coverage term samples (a fixed stride over the occupied ones):
-#: about one per 50 cm^3 of an adult's hull, a dozen or more on a forearm. CMU 131_01's Edist
-#: with 400, 1500 and 4000 samples (coverage weight 3): 33.60, 33.10 and 32.78 mm.
+#: Hull voxels each frame's coverage term samples (a fixed stride over the occupied ones): at
+#: 17 mm voxels every 5th to 8th voxel of CMU's, the walk's and child_rope's hulls (one sample
+#: per 21-34 cm^3), every 3rd of the child body's. CMU 131_01's Edist with 400, 1500 and 4000
+#: samples (coverage weight 3): 33.60, 33.10 and 32.78 mm.
 COVERAGE_SAMPLES = 1500
 #: Share of a link's learnt thickness its bone must lie inside the hull.
 DEPTH_SHARE = 0.5
@@ -71,43 +73,6 @@ MAX_EVALUATIONS = 30
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
 FIT_TOLERANCE = 1e-4
-
-
-@dataclasses.dataclass(frozen=True)
-class ShapeFitWeights:
-    """Square roots of the weights of the terms of :func:`fit_frame` (per metre).
-
-    The data terms (inside, silhouettes, coverage) are zero where the bones
-    already agree with the frame's data; the anchor term (prior) holds the
-    joints where they are. So a joint is moved only as far as the data
-    demand ("do no harm"): a joint of a bone outside the body by ``d`` moves
-    about ``d`` times ``inside**2 / (inside**2 + prior**2)``.
-
-    The inside and silhouette terms say where a bone may not be; only the
-    coverage term says where a limb is when the frame's Reeb graph lost it
-    (a forearm against the torso lies inside the hull and every silhouette
-    wherever it is folded, but leaves its own voxels unexplained).
-
-    Attributes
-    ----------
-    inside : float
-        Per bone (its samples' mean): bone samples less than their share of
-        the link's thickness inside the hull.
-    silhouette : float
-        Per bone and camera: bone samples outside the camera's silhouette.
-    coverage : float
-        Hull voxels farther from every bone than its thickness (per term mean).
-        3 was chosen on the development datasets (README, "Generalisation ...
-        (session 12)": 1, 3 and 10 against off; 10 does as well held out but
-        costs the silhouettes and child_rope's left/right labels).
-    prior : float
-        Per joint: against the chains solution of the frame.
-    """
-
-    inside: float = 1.0
-    silhouette: float = 1.0
-    coverage: float = 3.0
-    prior: float = 0.1
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
