@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
-from reebkin.kin.shapefit import (ShapeFitWeights, VolumeField, _Articulation, fit_frame,
-                                  fit_volumes, link_radii)
+from reebkin.kin.shapefit import (MAX_EVALUATIONS, TRACK_FRAMES, ShapeFitWeights, VolumeField,
+                                  _Articulation, _fit_pose, fit_frame, fit_volumes, link_radii)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _cameras import look_at  # noqa: E402
@@ -255,24 +255,34 @@ def test_fit_volumes_in_parallel_equals_one_process():
     assert np.all(VolumeField(occ, origin, VOXEL)(two[:, 2])[0] < VOXEL)
 
 
-@pytest.mark.parametrize("turn_deg", [25, 35])
-def test_coverage_straightens_a_forearm_turned_into_the_torso(turn_deg):
-    # An arm glued along a trunk: a forearm turned into the trunk is inside the hull, so only
-    # the coverage term (the arm's own voxels left unexplained) says where it belongs.
+def _glued_arm(turns_deg):
+    """An arm glued along a trunk: hull, tree, radii, the hand's true place, and one start per turn.
+
+    The forearm of each start is turned `turn` degrees into the trunk from the arm's own volume.
+    """
     shape = (75, 40, 30)
     trunk, _ = _capsule(A, B, 0.05, shape=shape)
     arm, _ = _capsule(np.array([0.6, 0.24, 0.15]), np.array([0.26, 0.24, 0.15]), 0.035,
                       shape=shape)
-    field = VolumeField(trunk | arm, np.zeros(3), VOXEL)
     parents = np.array([-1, 0, 1, 2, 3, 4])
     lengths = np.array([0.0, 0.25, 0.25, 0.09, 0.17, 0.17])
     radii = np.array([0.0, 0.05, 0.05, 0.035, 0.035, 0.035])
-    elbow, turn = np.array([0.43, 0.24, 0.15]), np.radians(turn_deg)
-    start = np.array([A, 0.5 * (A + B), B, [0.6, 0.24, 0.15], elbow,
-                      elbow + 0.17 * np.array([-np.cos(turn), -np.sin(turn), 0.0])])
+    elbow = np.array([0.43, 0.24, 0.15])
+    starts = []
+    for turn in np.radians(turns_deg):
+        starts.append([A, 0.5 * (A + B), B, [0.6, 0.24, 0.15], elbow,
+                       elbow + 0.17 * np.array([-np.cos(turn), -np.sin(turn), 0.0])])
+    return trunk | arm, parents, lengths, radii, np.array([0.26, 0.24, 0.15]), np.array(starts)
+
+
+@pytest.mark.parametrize("turn_deg", [25, 35])
+def test_coverage_straightens_a_forearm_turned_into_the_torso(turn_deg):
+    # An arm glued along a trunk: a forearm turned into the trunk is inside the hull, so only
+    # the coverage term (the arm's own voxels left unexplained) says where it belongs.
+    occ, parents, lengths, radii, hand, starts = _glued_arm([turn_deg])
+    field, start = VolumeField(occ, np.zeros(3), VOXEL), starts[0]
     # Inside the hull to its resolution (the crease where the arm meets the trunk aside).
     assert np.all(field(_bones(start[3:]))[0] < VOXEL)
-    hand = np.array([0.26, 0.24, 0.15])
     kept = fit_frame(start, parents, lengths, field, radii,
                      weights=ShapeFitWeights(coverage=0.0))
     covered = fit_frame(start, parents, lengths, field, radii)
@@ -280,3 +290,52 @@ def test_coverage_straightens_a_forearm_turned_into_the_torso(turn_deg):
     assert np.linalg.norm(covered[5] - hand) < 0.025
     # The trunk, whose voxels are explained, stays where it was.
     np.testing.assert_allclose(covered[:3], start[:3], atol=0.01)
+
+
+def test_tracked_start_keeps_the_forearm_the_previous_frame_placed():
+    # Frame 0's forearm starts 35 degrees off and the fit straightens it; frame 1's starts 90
+    # degrees off, too far for the fit from there. Started from frame 0's fit it stays straight.
+    occ, parents, lengths, radii, hand, starts = _glued_arm([35, 90])
+    clip = [(occ, np.zeros(3), VOXEL)] * 2
+    own, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="prior")
+    tracked, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="track")
+    assert np.linalg.norm(own[0, 5] - hand) < 0.025
+    assert np.linalg.norm(own[1, 5] - hand) > 0.15
+    np.testing.assert_array_equal(tracked[0], own[0])
+    assert np.linalg.norm(tracked[1, 5] - hand) < 0.04
+
+
+def test_tracked_fit_keeps_the_lower_cost_of_its_two_starts():
+    occ, parents, lengths, radii, _, starts = _glued_arm([35, 90, 60])
+    field = VolumeField(occ, np.zeros(3), VOXEL)
+    tracked, _ = fit_volumes(starts, parents, lengths, [(occ, np.zeros(3), VOXEL)] * 3,
+                             radii=radii, starts="track")
+    prev = tracked[0]
+    for f in (1, 2):
+        fits = [_fit_pose(starts[f], parents, lengths, field, radii, rigid_pairs=(),
+                          weights=None, coverage=None, silhouettes=None, init=init,
+                          evaluations=MAX_EVALUATIONS // 2)
+                for init in (None, prev + (starts[f, 0] - starts[f - 1, 0]))]
+        best = min(fits, key=lambda fit: fit[1])[0]
+        np.testing.assert_allclose(tracked[f], best, atol=1e-12)
+        prev = tracked[f]
+
+
+def test_runs_of_tracked_frames_do_not_depend_on_the_workers():
+    # Longer than a run: the run's first frame has its own start only, and forked workers
+    # give the single process's answer exactly.
+    n = TRACK_FRAMES + 2
+    occ, parents, lengths, radii, _, starts = _glued_arm(np.linspace(35, 90, n))
+    clip = [(occ, np.zeros(3), VOXEL)] * n
+    one, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="track")
+    two, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="track", workers=2)
+    own, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="prior")
+    np.testing.assert_array_equal(one, two)
+    np.testing.assert_array_equal(one[[0, TRACK_FRAMES]], own[[0, TRACK_FRAMES]])
+
+
+def test_fit_volumes_rejects_an_unknown_start():
+    occ, origin = _capsule(A, B, 0.05)
+    start = np.array([[[0.12, 0.15, 0.15], [0.37, 0.15, 0.15], [0.55, 0.15, 0.15]]])
+    with pytest.raises(ValueError, match="'track', 'prior'"):
+        fit_volumes(start, PARENTS, LENGTHS, [(occ, origin, VOXEL)], starts="previous")

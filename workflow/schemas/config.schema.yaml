@@ -802,10 +802,10 @@ properties:
         - volume
         description: 'Method ''chains'': ''volume'' fits each frame''s joints, read off its Reeb graph,
           to the frame''s own shape (bones inside its visual hull by a share of their learnt thickness
-          and inside every camera''s silhouette, held to the Reeb-graph joints where the data agree; frames
-          fitted independently; reebkin.kin.shapefit), so that a limb the graph lost is still placed in
-          the body; it needs the hulls (reebkin integrate --hulls) and reads the silhouettes the hull
-          was carved from (--silhouettes). ''none'' keeps the Reeb-graph joints.'
+          and inside every camera''s silhouette, held to the Reeb-graph joints where the data agree; chain_pose_starts
+          says where each frame''s fit starts; reebkin.kin.shapefit), so that a limb the graph lost is
+          still placed in the body; it needs the hulls (reebkin integrate --hulls) and reads the silhouettes
+          the hull was carved from (--silhouettes). ''none'' keeps the Reeb-graph joints.'
         default: volume
       chain_pose_coverage:
         type: number
@@ -815,6 +815,17 @@ properties:
           places a limb the Reeb graph lost (an arm against the torso) in its own voxels; 0 leaves the
           bones only inside the hull and silhouettes.'
         default: 3.0
+      chain_pose_starts:
+        type: string
+        enum:
+        - track
+        - prior
+        description: 'Method ''chains'' with chain_pose_fit ''volume'': where each frame''s fit starts.
+          ''prior'': from the frame''s own joints read off its Reeb graph, every frame on its own. ''track'':
+          also from the previous frame''s fit, moved with the root of the frame''s own joints, and the
+          fit of the lower cost is kept (the two share the frame''s evaluations); the frames are fitted
+          in order in runs of reebkin.kin.shapefit.TRACK_FRAMES, the runs in parallel.'
+        default: track
       chain_pose_smooth:
         type: boolean
         description: 'Method ''chains'' with chain_pose_fit ''volume'': smooth the fitted joints in time

@@ -310,7 +310,8 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
     if params.chain_pose_fit == "volume":
         positions = _volume_fit(cs, volumes,
                                 pose_window=params.chain_smooth if params.chain_pose_smooth else 0,
-                                coverage=params.chain_pose_coverage, workers=workers)
+                                coverage=params.chain_pose_coverage,
+                                starts=params.chain_pose_starts, workers=workers)
         notes = notes + ("joints fitted into each frame's visual hull (chain_pose_fit 'volume')",)
     source = np.full(len(cs.names), -1, dtype=np.int64)
     if any(not np.array_equal(p, np.arange(5)) for p in perms):
@@ -321,13 +322,14 @@ def _chains(structures, fits, frames, params, graphs, volumes, workers):
                               chosen={}, notes=notes)
 
 
-def _volume_fit(cs, volumes, *, pose_window, coverage, workers):
+def _volume_fit(cs, volumes, *, pose_window, coverage, starts, workers):
     """The chains joints fitted into each frame's hull (:func:`reebkin.kin.shapefit.fit_volumes`).
 
     The pelvis (first spine joint, hips) and the thorax (last spine joint,
     neck, shoulders) keep their shapes, as in the chains refinement; the
     links' thicknesses are learnt from the frames whose own graph shows
-    their branch; `coverage` is the coverage term's weight. With a
+    their branch; `coverage` is the coverage term's weight and `starts`
+    where each frame's fit starts (:func:`reebkin.kin.shapefit.fit_volumes`). With a
     `pose_window` the fitted joints are then smoothed in time
     (``chain_pose_smooth``).
     """
@@ -340,7 +342,7 @@ def _volume_fit(cs, volumes, *, pose_window, coverage, workers):
     groups = [[index[n] for n in g if n in index] for g in rigid_groups(spine)]
     fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, observed=observed,
                             rigid_groups=groups, weights=ShapeFitWeights(coverage=coverage),
-                            workers=workers)
+                            starts=starts, workers=workers)
     if pose_window:
         fitted = impose_lengths(smooth_tracks(fitted, window=pose_window), cs.parents,
                                 cs.lengths)

@@ -11,7 +11,7 @@ only ones: the config schema and config/README.md are generated from them.
 import dataclasses
 
 from ..params import param
-from .shapeweights import ShapeFitWeights
+from .shapeweights import FIT_STARTS, ShapeFitWeights
 
 __all__ = ["IntegrateParams", "chain_options", "METHODS", "TRUNKS", "POSE_FITS", "BVH_ORDERS"]
 
@@ -103,8 +103,8 @@ class IntegrateParams:
                                 "read off its Reeb graph, to the frame's own shape (bones inside "
                                 "its visual hull by a share of their learnt thickness and inside "
                                 "every camera's silhouette, held to the Reeb-graph joints where "
-                                "the data agree; frames fitted independently; "
-                                "reebkin.kin.shapefit), so that a limb the graph lost is still "
+                                "the data agree; chain_pose_starts says where each frame's "
+                                "fit starts; reebkin.kin.shapefit), so that a limb the graph lost is still "
                                 "placed in the body; it needs the hulls (reebkin integrate "
                                 "--hulls) and reads the silhouettes the hull was carved from "
                                 "(--silhouettes). 'none' keeps the Reeb-graph joints.",
@@ -117,6 +117,15 @@ class IntegrateParams:
                                        "graph lost (an arm against the torso) in its own voxels; "
                                        "0 leaves the bones only inside the hull and silhouettes.",
                                        minimum=0.0)
+    chain_pose_starts: str = param("track", "Method 'chains' with chain_pose_fit 'volume': "
+                                   "where each frame's fit starts. 'prior': from the frame's own "
+                                   "joints read off its Reeb graph, every frame on its own. "
+                                   "'track': also from the previous frame's fit, moved with the "
+                                   "root of the frame's own joints, and the fit of the lower "
+                                   "cost is kept (the two share the frame's evaluations); the "
+                                   "frames are fitted in order in runs of "
+                                   "reebkin.kin.shapefit.TRACK_FRAMES, the runs in parallel.",
+                                   choices=FIT_STARTS)
     chain_pose_smooth: bool = param(False, "Method 'chains' with chain_pose_fit 'volume': smooth "
                                     "the fitted joints in time (the chain_smooth window). The fit "
                                     "starts from joints already smoothed; smoothing its result "

@@ -16,18 +16,25 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
 * the joints stay, weakly, near the chains solution, which carries the
   continuity in time (smoothed over the frames). No term ties a frame to the
   previous frame's fit: such a term made the joints lag behind fast limbs
-  (walk Edist 21.4 mm without it, 27.5 mm with it), and without it the
-  frames are fitted independently, in parallel. Nor is a branch's end
+  (walk Edist 21.4 mm without it, 27.5 mm with it). Nor is a branch's end
   joint drawn to the end node of the frame's own Reeb graph: the chains
   solution already reaches it, and such a term raised the mean Edist of the
   development datasets at every weight tried, 0.04-0.6 (0.3 -> 0 took the
   walk from 22.7 to 20.8 mm).
+
+The fit has several minima, and where it starts decides which it reaches.
+By default (``starts='track'``, :func:`fit_volumes`) each frame is fitted
+twice, from its own chains joints and from the previous frame's fit moved
+with the chains root, and keeps the fit of the lower cost. The continuity
+lies in where the fit starts, not in its cost, so a limb that moves fast is
+not held back: the frame's own start wins there.
 
 The thickness of each link is learnt from the data: the median depth of its
 bone inside the hulls over the frames whose own graph shows its branch.
 """
 
 import dataclasses
+import functools
 import logging
 
 import numpy as np
@@ -37,7 +44,7 @@ from scipy.spatial.transform import Rotation
 from .articulation import impose_lengths
 from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
 from .parallel import map_frames
-from .shapeweights import ShapeFitWeights
+from .shapeweights import FIT_STARTS, ShapeFitWeights
 from .silhouettefield import SilhouetteField
 from .volumefield import VolumeField
 from .tracks import median_pair_distances
@@ -68,8 +75,14 @@ MIN_RADIUS_FRAMES = 3
 #: Soft-L1 scale (m) of the robust loss: a residual beyond a few centimetres (a ghost
 #: volume of the hull, an end node on the wrong tip) weighs by its size, not its square.
 LOSS_SCALE_M = 0.03
-#: Function evaluations per frame (each with its Jacobian); the fit starts near its answer.
-MAX_EVALUATIONS = 30
+#: Function evaluations per frame (each with its Jacobian), shared evenly by the frame's
+#: starts. Two starts of 12 evaluations beat one of 30 on the development datasets (mean Edist
+#: 1.579 % against 1.626) at about its cost; one start cut to 12 did worse (1.654).
+MAX_EVALUATIONS = 24
+#: Frames of a run fitted in order, each but the first also started from the previous one's
+#: fit. Runs are fitted in parallel and the first frame of each has its own start only.
+#: Mean Edist of the development datasets with runs of 8 and 20 frames: 1.596 and 1.579 %.
+TRACK_FRAMES = 20
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
 FIT_TOLERANCE = 1e-4
@@ -275,7 +288,7 @@ class _Articulation:
 
 
 def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
-              weights=None, coverage=None, silhouettes=None):
+              weights=None, coverage=None, silhouettes=None, init=None):
     """One frame's joints moved into its volume and silhouettes (lengths and rigid groups kept).
 
     Parameters
@@ -299,6 +312,9 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
         (used only with a coverage weight).
     silhouettes : reebkin.kin.silhouettefield.SilhouetteField, optional
         The frame's silhouettes; without, the silhouette term is left out.
+    init : (J, 3) float64, optional
+        Where the fit starts (e.g. the previous frame's fit); default `joints`.
+        The prior stays `joints` either way.
 
     Returns
     -------
@@ -351,12 +367,21 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
     >>> bool(np.all(field(out)[0] < 0)), round(float(np.linalg.norm(out[1] - out[0])), 6)
     (True, 0.125)
     """
+    return _fit_pose(joints, parents, lengths, field, radii, rigid_pairs=rigid_pairs,
+                     weights=weights, coverage=coverage, silhouettes=silhouettes, init=init,
+                     evaluations=MAX_EVALUATIONS)[0]
+
+
+def _fit_pose(joints, parents, lengths, field, radii, *, rigid_pairs, weights, coverage,
+              silhouettes, init, evaluations):
+    """:func:`fit_frame`'s joints (J, 3) and the fit's final cost (half the sum of squares)."""
     w = weights or ShapeFitWeights()
     start = np.array(joints, dtype=np.float64)
     parents = np.asarray(parents, dtype=np.int64)
     lengths = np.asarray(lengths, dtype=np.float64)
     radii = np.asarray(radii, dtype=np.float64)
-    art = _Articulation(start, parents, lengths, rigid_pairs)
+    art = _Articulation(start if init is None else np.asarray(init, dtype=np.float64), parents,
+                        lengths, rigid_pairs)
     links = np.flatnonzero(parents >= 0)
     # Both ends included: a root (the pelvis) is a bone end too.
     t = np.arange(BONE_SAMPLES + 1) / BONE_SAMPLES
@@ -436,23 +461,38 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
     fit = least_squares(lambda p: evaluate(p, False)[0], np.zeros(art.size),
                         jac=lambda p: evaluate(p)[1],
                         method="trf", loss="linear",
-                        max_nfev=MAX_EVALUATIONS, x_scale="jac", ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
-    return evaluate(fit.x, False)[2].copy()
+                        max_nfev=evaluations, x_scale="jac", ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
+    return evaluate(fit.x, False)[2].copy(), float(fit.cost)
 
 
-def _fit_one(task, f):
-    """Frame `f` of a :func:`fit_volumes` task, its hull read and dropped here."""
-    positions, parents, lengths, volumes, radii, pairs, weights = task
-    # One field at a time: a clip's fields together would hold gigabytes.
-    shape = _as_shape(volumes[f])
-    field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
-    views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
-    return fit_frame(positions[f], parents, lengths, field, radii, rigid_pairs=pairs,
-                     weights=weights, silhouettes=views)
+def _fit_run(task, r):
+    """Run `r`'s frames of a :func:`fit_volumes` task in order, each hull read and dropped here."""
+    positions, parents, lengths, volumes, radii, pairs, weights, runs, starts = task
+    out, tracked, prev = [], 0, None
+    for f in runs[r]:
+        # One field at a time: a clip's fields together would hold gigabytes.
+        shape = _as_shape(volumes[f])
+        field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
+        views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
+        q = field.samples(COVERAGE_SAMPLES) if (weights or ShapeFitWeights()).coverage > 0 else None
+        fit = functools.partial(_fit_pose, positions[f], parents, lengths, field, radii,
+                                rigid_pairs=pairs, weights=weights, coverage=q, silhouettes=views)
+        two = starts == "track" and prev is not None
+        x, cost = fit(init=None, evaluations=MAX_EVALUATIONS // 2 if two else MAX_EVALUATIONS)
+        if two:
+            # The previous fit moved with the root of the chains joints: a jump or a stride
+            # moves the whole body between frames, the pose much less.
+            x_track, cost_track = fit(init=prev + (positions[f, 0] - positions[f - 1, 0]),
+                                      evaluations=MAX_EVALUATIONS // 2)
+            if cost_track < cost:
+                x, tracked = x_track, tracked + 1
+        out.append(x)
+        prev = x
+    return np.stack(out), tracked
 
 
 def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
-                rigid_groups=(), weights=None, radii=None, workers=1):
+                rigid_groups=(), weights=None, radii=None, starts="track", workers=1):
     """Every frame's joints fitted into its hull and silhouettes, each frame on its own.
 
     Parameters
@@ -472,9 +512,15 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
     weights : ShapeFitWeights, optional
     radii : (J,) float64, optional
         Link thicknesses; default learnt with :func:`link_radii`.
+    starts : {'track', 'prior'}
+        'prior': each frame's fit starts from its own chains joints, and the
+        frames are independent. 'track': every frame but the first of a run
+        of :data:`TRACK_FRAMES` is also fitted from the previous frame's fit
+        (moved with the root of the chains joints) and keeps the fit of the
+        lower cost; the frame's :data:`MAX_EVALUATIONS` are shared by the two.
     workers : int
-        Processes fitting frames at once (the frames are independent, so the
-        result does not depend on it).
+        Processes fitting runs of frames at once (the runs are fixed by the
+        clip, so the result does not depend on it).
 
     Returns
     -------
@@ -496,9 +542,17 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
         raise ValueError(f"positions must be (F, {len(parents)}, 3), not {positions.shape}")
     if len(volumes) != len(positions):
         raise ValueError(f"{len(volumes)} volume(s) for {len(positions)} frame(s)")
+    if starts not in FIT_STARTS:
+        raise ValueError(f"starts must be one of {FIT_STARTS}, not {starts!r}")
     if radii is None:
         radii = link_radii(positions, parents, volumes, observed=observed, workers=workers)
     pairs = median_pair_distances(positions, rigid_groups)
-    task = (positions, parents, lengths, volumes, radii, pairs, weights)
-    out = np.stack(map_frames(_fit_one, task, range(len(positions)), workers=workers))
+    runs = [np.arange(a, min(a + TRACK_FRAMES, len(positions)))
+            for a in range(0, len(positions), TRACK_FRAMES)]
+    task = (positions, parents, lengths, volumes, radii, pairs, weights, runs, starts)
+    done = map_frames(_fit_run, task, range(len(runs)), workers=workers)
+    out = np.concatenate([x for x, _ in done]) if done else np.zeros((0,) + positions.shape[1:])
+    if starts == "track":
+        log.info("volume fit: %d of %d frames kept the start from the previous frame's fit",
+                 sum(n for _, n in done), len(positions))
     return impose_lengths(out, parents, lengths), radii

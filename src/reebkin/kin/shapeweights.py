@@ -2,13 +2,17 @@
 
 Kept apart from the fit so that the integrate stage's options
 (:mod:`reebkin.kin.integrate_params`), which every configuration check reads,
-take the coverage weight's default from here without importing the fit and
-its scipy modules.
+take the coverage weight's default and the fit's starts from here without
+importing the fit and its scipy modules.
 """
 
 import dataclasses
 
-__all__ = ["ShapeFitWeights"]
+__all__ = ["ShapeFitWeights", "FIT_STARTS"]
+
+#: Where each frame's volume fit starts (:func:`reebkin.kin.shapefit.fit_volumes`): 'track'
+#: also from the previous frame's fit, 'prior' from the frame's own chains joints only.
+FIT_STARTS = ("track", "prior")
 
 
 @dataclasses.dataclass(frozen=True)
