@@ -25,9 +25,11 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
 The fit has several minima, and where it starts decides which it reaches.
 By default (``starts='track'``, :func:`fit_volumes`) each frame is fitted
 twice, from its own chains joints and from the previous frame's fit moved
-with the chains root, and keeps the fit of the lower cost. The continuity
-lies in where the fit starts, not in its cost, so a limb that moves fast is
-not held back: the frame's own start wins there.
+with the chains root, and keeps the fit of the lower cost, unless that
+fit swaps a limb's left and right against the previous frame's (merged legs
+part either way at nearly the same cost). The continuity lies in where the
+fit starts and in the limbs' sides, not in its cost, so a limb that moves
+fast is not held back: the frame's own start wins there.
 
 The thickness of each link is learnt from the data: the median depth of its
 bone inside the hulls over the frames whose own graph shows its branch.
@@ -42,8 +44,8 @@ from scipy.ndimage import distance_transform_edt, map_coordinates
 from scipy.spatial.transform import Rotation
 
 from .articulation import impose_lengths
-from .laterality import left_right_swaps
 from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
+from .laterality import left_right_swaps
 from .parallel import map_frames
 from .shapeweights import FIT_STARTS, ShapeFitWeights
 from .silhouettefield import SilhouetteField
@@ -541,7 +543,7 @@ def _fit_run(task, r):
 def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
                 rigid_groups=(), weights=None, radii=None, starts="track", sides=None,
                 workers=1):
-    """Every frame's joints fitted into its hull and silhouettes, each frame on its own.
+    """Every frame's joints fitted into its hull and silhouettes.
 
     Parameters
     ----------
