@@ -8,8 +8,7 @@ import pytest
 
 from reebkin.errors import ReebkinError
 from reebkin.kin.shapefit import (MAX_EVALUATIONS, TRACK_FRAMES, ShapeFitWeights, VolumeField,
-                                  _Articulation, _fit_pose, _kept, fit_frame, fit_volumes,
-                                  link_radii)
+                                  _Articulation, _fit_pose, fit_frame, fit_volumes, link_radii)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _cameras import look_at  # noqa: E402
@@ -323,8 +322,8 @@ def test_tracked_fit_keeps_the_lower_cost_of_its_two_starts():
 
 
 def test_runs_of_tracked_frames_do_not_depend_on_the_workers():
-    # Longer than a run: the second run starts from its predecessor's own fit, and forked
-    # workers give the single process's answer exactly.
+    # Longer than a run: the run's first frame has its own start only, and forked workers
+    # give the single process's answer exactly.
     n = TRACK_FRAMES + 2
     occ, parents, lengths, radii, _, starts = _glued_arm(np.linspace(35, 90, n))
     clip = [(occ, np.zeros(3), VOXEL)] * n
@@ -332,13 +331,7 @@ def test_runs_of_tracked_frames_do_not_depend_on_the_workers():
     two, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="track", workers=2)
     own, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="prior")
     np.testing.assert_array_equal(one, two)
-    np.testing.assert_array_equal(one[0], own[0])
-    # Through the first run the forearm stays straight, turned further off in each start;
-    # from its own start alone it is lost from frame 3 on. The second run restarts from its
-    # predecessor's own fit, which has lost it too.
-    err = lambda x: np.linalg.norm(x[:, 5] - np.array([0.26, 0.24, 0.15]), axis=1)
-    assert np.all(err(one[:TRACK_FRAMES]) < 0.04)
-    assert np.all(err(own[3:]) > 0.12)
+    np.testing.assert_array_equal(one[[0, TRACK_FRAMES]], own[[0, TRACK_FRAMES]])
 
 
 def test_fit_volumes_rejects_an_unknown_start():
@@ -346,20 +339,3 @@ def test_fit_volumes_rejects_an_unknown_start():
     start = np.array([[[0.12, 0.15, 0.15], [0.37, 0.15, 0.15], [0.55, 0.15, 0.15]]])
     with pytest.raises(ValueError, match="'track', 'prior'"):
         fit_volumes(start, PARENTS, LENGTHS, [(occ, origin, VOXEL)], starts="previous")
-
-
-@pytest.mark.parametrize("costs, swapped, kept", [
-    ((1.0, 2.0), (False, False), 0),   # neither swaps a limb: the lower cost
-    ((1.0, 2.0), (True, False), 1),    # the cheaper one swaps the legs: the other
-    ((1.0, 2.0), (True, True), 0),     # both do: the lower cost
-    ((3.0, 2.0), (False, True), 0),
-])
-def test_kept_start_swaps_no_limb_against_the_previous_frame(costs, swapped, kept):
-    prev = np.array([[0.0, 0, 0], [0.1, 0.9, 0], [-0.1, 0.9, 0], [0.1, 0.5, 0], [-0.1, 0.5, 0]])
-    sides = (np.array([[1, 2], [3, 4]]), ("leg", "leg"))
-    fits = []
-    for cost, swap in zip(costs, swapped):
-        x = prev + 0.01
-        fits.append((x[[0, 2, 1, 4, 3]] if swap else x, cost))
-    assert _kept(fits, prev, sides) == kept
-    assert _kept(fits, None, sides) == int(np.argmin(costs))

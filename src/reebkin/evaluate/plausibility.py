@@ -12,8 +12,7 @@ pipeline itself saw and against what a body can do:
   the frame's visual hull;
 - :func:`acceleration_magnitude` / :func:`jitter_rms_acceleration`: the temporal
   jitter, rms acceleration from second differences over the frame times;
-- :func:`left_right_pairs` / :func:`left_right_swaps` (from
-  :mod:`reebkin.kin.laterality`, which the volume fit shares): left/right limbs whose
+- :func:`left_right_pairs` / :func:`left_right_swaps`: left/right limbs whose
   labels are cheaper exchanged between consecutive frames.
 
 The bone-length constancy is :func:`reebkin.evaluate.criteria.link_length_cv`.
@@ -28,7 +27,6 @@ from scipy.spatial import cKDTree
 
 from ..camera import project_stacked, stack_cameras
 from ..hull.silhouette import distance_to_silhouette
-from ..kin.laterality import left_right_pairs, left_right_swaps
 
 __all__ = ["SILHOUETTE_TOLERANCE_M", "HULL_TOLERANCE_M", "BONE_SAMPLES", "SilhouetteDistance",
            "silhouette_distance", "silhouette_inside", "HullDistance", "bone_samples", "bone_inside_hull",
@@ -446,3 +444,96 @@ def jitter_rms_acceleration(positions, frames, *, fps):
     a = acceleration_magnitude(positions, frames, fps=fps)
     a = a[np.isfinite(a)]
     return float(np.sqrt(np.mean(a * a))) if a.size else float("nan")
+
+
+def left_right_pairs(branches):
+    """Left/right joint pairs from branch labels, in the order of each branch.
+
+    A joint on branch ``left_<limb>`` pairs with the joint of the same rank on
+    ``right_<limb>`` (ranks by joint order, which runs from the trunk out).
+
+    Parameters
+    ----------
+    branches : sequence of str or None
+        Branch label of each joint.
+
+    Returns
+    -------
+    pairs : (P, 2) int64
+        Joint indices (left, right).
+    limbs : tuple of str
+        The limb of each pair (``arm``, ``leg``, ...).
+
+    Examples
+    --------
+    >>> pairs, limbs = left_right_pairs(["trunk", "left_arm", "left_arm", "right_arm", "right_arm", "left_leg"])
+    >>> pairs.tolist(), limbs
+    ([[1, 3], [2, 4]], ('arm', 'arm'))
+    """
+    ranks = {}
+    for j, b in enumerate(branches):
+        if isinstance(b, str):
+            ranks.setdefault(b, []).append(j)
+    pairs, limbs = [], []
+    for label in sorted(ranks):
+        if not label.startswith("left_"):
+            continue
+        limb = label[len("left_"):]
+        for left, right in zip(ranks[label], ranks.get(f"right_{limb}", [])):
+            pairs.append((left, right))
+            limbs.append(limb)
+    return np.asarray(pairs, dtype=np.int64).reshape(-1, 2), tuple(limbs)
+
+
+def left_right_swaps(positions, pairs, limbs):
+    """Left/right limbs whose labels fit the previous frame better exchanged.
+
+    Parameters
+    ----------
+    positions : (F, J, 3) float64
+    pairs : (P, 2) int64
+        (left, right) joint indices (:func:`left_right_pairs`).
+    limbs : sequence of str, length P
+        The limb of each pair; a limb's pairs are judged together.
+
+    Returns
+    -------
+    (F,) int64
+        Per frame, the number of limbs swapped between the previous frame and
+        this one (0 at the first frame).
+
+    Notes
+    -----
+    A limb is swapped at frame t when, summed over its pairs present in both
+    frames, ``|L_t - R_{t-1}| + |R_t - L_{t-1}| < |L_t - L_{t-1}| + |R_t - R_{t-1}|``.
+    A swap is a transition, so a limb mislabelled in one frame only counts
+    twice (into that frame and out of it), and one relabelled for good once.
+
+    Examples
+    --------
+    >>> p = np.zeros((3, 2, 3)); p[:, 0, 0], p[:, 1, 0] = 1.0, -1.0
+    >>> p[1] = p[1, ::-1]
+    >>> left_right_swaps(p, np.array([[0, 1]]), ["arm"]).tolist()
+    [0, 1, 1]
+    """
+    positions = np.asarray(positions, dtype=np.float64)
+    if positions.ndim != 3 or positions.shape[2] != 3:
+        raise ValueError(f"positions must have shape (F, J, 3), got {positions.shape}")
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    limbs = list(limbs)
+    if len(limbs) != len(pairs):
+        raise ValueError(f"{len(pairs)} pairs but {len(limbs)} limbs")
+    out = np.zeros(len(positions), dtype=np.int64)
+    if len(positions) < 2 or len(pairs) == 0:
+        return out
+    left, right = positions[:, pairs[:, 0]], positions[:, pairs[:, 1]]
+    prev_l, prev_r, cur_l, cur_r = left[:-1], right[:-1], left[1:], right[1:]
+    straight = np.linalg.norm(cur_l - prev_l, axis=2) + np.linalg.norm(cur_r - prev_r, axis=2)
+    crossed = np.linalg.norm(cur_l - prev_r, axis=2) + np.linalg.norm(cur_r - prev_l, axis=2)
+    known = np.isfinite(straight) & np.isfinite(crossed)
+    straight, crossed = np.where(known, straight, 0.0), np.where(known, crossed, 0.0)
+    for limb in dict.fromkeys(limbs):
+        cols = np.array([k for k, name in enumerate(limbs) if name == limb])
+        seen = known[:, cols].any(axis=1)
+        out[1:] += seen & (crossed[:, cols].sum(axis=1) < straight[:, cols].sum(axis=1))
+    return out

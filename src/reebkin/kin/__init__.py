@@ -62,7 +62,7 @@ __getattr__, __dir__, __all__ = lazy_loader.attach(__name__, submod_attrs={
     "chains": ["ChainStructure", "chain_structure"],
     "framegraph": ["branch_paths", "frame_branches", "label_ends"],
     "polyline": ["compass_walk", "corners"],
-    "laterality": ["facing_from_branches", "left_right_pairs", "left_right_swaps"],
+    "laterality": ["facing_from_branches"],
     "limbroots": ["nearest_point_to_lines"],
     "ik": ["two_link_ik"],
     "trunkframe": ["trunk_frames"],

@@ -36,7 +36,6 @@ from .integrate_params import IntegrateParams, chain_options
 from .intervallabels import TRAVEL_AGREEMENT_DEG, consistent_labels
 from .intervallabels import end_tracks as _end_tracks
 from .intervallabels import travel_facing as _travel_facing
-from .laterality import left_right_pairs
 from .rigid import minimal_rotation
 from .shapefit import ShapeFitWeights, fit_volumes
 from .tracks import smooth_tracks
@@ -343,7 +342,7 @@ def _volume_fit(cs, volumes, *, pose_window, coverage, starts, workers):
     groups = [[index[n] for n in g if n in index] for g in rigid_groups(spine)]
     fitted, _ = fit_volumes(cs.positions, cs.parents, cs.lengths, volumes, observed=observed,
                             rigid_groups=groups, weights=ShapeFitWeights(coverage=coverage),
-                            starts=starts, sides=left_right_pairs(cs.branches), workers=workers)
+                            starts=starts, workers=workers)
     if pose_window:
         fitted = impose_lengths(smooth_tracks(fitted, window=pose_window), cs.parents,
                                 cs.lengths)

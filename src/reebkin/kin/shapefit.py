@@ -25,11 +25,9 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
 The fit has several minima, and where it starts decides which it reaches.
 By default (``starts='track'``, :func:`fit_volumes`) each frame is fitted
 twice, from its own chains joints and from the previous frame's fit moved
-with the chains root, and keeps the fit of the lower cost, unless that
-fit swaps a limb's left and right against the previous frame's (merged legs
-part either way at nearly the same cost). The continuity lies in where the
-fit starts and in the limbs' sides, not in its cost, so a limb that moves
-fast is not held back: the frame's own start wins there.
+with the chains root, and keeps the fit of the lower cost. The continuity
+lies in where the fit starts, not in its cost, so a limb that moves fast is
+not held back: the frame's own start wins there.
 
 The thickness of each link is learnt from the data: the median depth of its
 bone inside the hulls over the frames whose own graph shows its branch.
@@ -45,7 +43,6 @@ from scipy.spatial.transform import Rotation
 
 from .articulation import impose_lengths
 from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
-from .laterality import left_right_swaps
 from .parallel import map_frames
 from .shapeweights import FIT_STARTS, ShapeFitWeights
 from .silhouettefield import SilhouetteField
@@ -82,10 +79,9 @@ LOSS_SCALE_M = 0.03
 #: starts. Two starts of 12 evaluations beat one of 30 on the development datasets (mean Edist
 #: 1.579 % against 1.626) at about its cost; one start cut to 12 did worse (1.654).
 MAX_EVALUATIONS = 24
-#: Frames of a run fitted in order, each also started from the previous one's fit (the run's
-#: first from its predecessor's fit from its own start). Runs are fitted in parallel. Mean
-#: Edist of the development datasets with runs of 8 and 20 frames (no predecessor): 1.596 and
-#: 1.579 %.
+#: Frames of a run fitted in order, each but the first also started from the previous one's
+#: fit. Runs are fitted in parallel and the first frame of each has its own start only.
+#: Mean Edist of the development datasets with runs of 8 and 20 frames: 1.596 and 1.579 %.
 TRACK_FRAMES = 20
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
@@ -469,80 +465,34 @@ def _fit_pose(joints, parents, lengths, field, radii, *, rigid_pairs, weights, c
     return evaluate(fit.x, False)[2].copy(), float(fit.cost)
 
 
-def _kept(fits, prev, sides):
-    """Index of the fit to keep: the lowest cost among those that swap no limb against `prev`.
-
-    Parameters
-    ----------
-    fits : sequence of ((J, 3) float64, float)
-        Each start's joints and cost.
-    prev : (J, 3) float64 or None
-        The previous frame's kept fit.
-    sides : ((P, 2) int64, tuple of str)
-        Left/right joint pairs and their limbs
-        (:func:`reebkin.kin.laterality.left_right_pairs`).
-
-    Returns
-    -------
-    int
-        Every fit is a candidate when none or all of them swap a limb.
-
-    Examples
-    --------
-    >>> prev = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
-    >>> sides = (np.array([[0, 1]]), ("leg",))
-    >>> _kept([(prev[::-1], 1.0), (prev, 2.0)], prev, sides)
-    1
-    """
-    order = sorted(range(len(fits)), key=lambda k: fits[k][1])
-    if prev is None or len(sides[0]) == 0:
-        return order[0]
-    keep = [k for k in order
-            if not left_right_swaps(np.stack([prev, fits[k][0]]), *sides)[1]]
-    return (keep or order)[0]
-
-
-def _frame_fit(task, f):
-    """A function ``fit(init=, evaluations=)`` of frame `f`'s fit, its hull read here."""
-    positions, parents, lengths, volumes, radii, pairs, weights = task[:7]
-    # One field at a time: a clip's fields together would hold gigabytes.
-    shape = _as_shape(volumes[f])
-    field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
-    views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
-    q = field.samples(COVERAGE_SAMPLES) if (weights or ShapeFitWeights()).coverage > 0 else None
-    return functools.partial(_fit_pose, positions[f], parents, lengths, field, radii,
-                             rigid_pairs=pairs, weights=weights, coverage=q, silhouettes=views)
-
-
 def _fit_run(task, r):
-    """Run `r`'s frames of a :func:`fit_volumes` task in order."""
-    positions, runs, starts, sides = task[0], task[7], task[8], task[9]
+    """Run `r`'s frames of a :func:`fit_volumes` task in order, each hull read and dropped here."""
+    positions, parents, lengths, volumes, radii, pairs, weights, runs, starts = task
     out, tracked, prev = [], 0, None
-    frames = runs[r]
-    if starts == "track" and frames[0] > 0:
-        # The frame before the run, fitted from its own start, so that the run's first frame
-        # has two starts and a previous fit to keep its limbs' sides by.
-        prev = _frame_fit(task, frames[0] - 1)(init=None, evaluations=MAX_EVALUATIONS)[0]
-    for f in frames:
-        fit = _frame_fit(task, f)
-        if prev is None:
-            x = fit(init=None, evaluations=MAX_EVALUATIONS)[0]
-        else:
+    for f in runs[r]:
+        # One field at a time: a clip's fields together would hold gigabytes.
+        shape = _as_shape(volumes[f])
+        field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
+        views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
+        q = field.samples(COVERAGE_SAMPLES) if (weights or ShapeFitWeights()).coverage > 0 else None
+        fit = functools.partial(_fit_pose, positions[f], parents, lengths, field, radii,
+                                rigid_pairs=pairs, weights=weights, coverage=q, silhouettes=views)
+        two = starts == "track" and prev is not None
+        x, cost = fit(init=None, evaluations=MAX_EVALUATIONS // 2 if two else MAX_EVALUATIONS)
+        if two:
             # The previous fit moved with the root of the chains joints: a jump or a stride
             # moves the whole body between frames, the pose much less.
-            fits = [fit(init=None, evaluations=MAX_EVALUATIONS // 2),
-                    fit(init=prev + (positions[f, 0] - positions[f - 1, 0]),
-                        evaluations=MAX_EVALUATIONS // 2)]
-            k = _kept(fits, prev, sides)
-            x, tracked = fits[k][0], tracked + k
+            x_track, cost_track = fit(init=prev + (positions[f, 0] - positions[f - 1, 0]),
+                                      evaluations=MAX_EVALUATIONS // 2)
+            if cost_track < cost:
+                x, tracked = x_track, tracked + 1
         out.append(x)
-        prev = x if starts == "track" else None
+        prev = x
     return np.stack(out), tracked
 
 
 def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
-                rigid_groups=(), weights=None, radii=None, starts="track", sides=None,
-                workers=1):
+                rigid_groups=(), weights=None, radii=None, starts="track", workers=1):
     """Every frame's joints fitted into its hull and silhouettes.
 
     Parameters
@@ -564,19 +514,10 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
         Link thicknesses; default learnt with :func:`link_radii`.
     starts : {'track', 'prior'}
         'prior': each frame's fit starts from its own chains joints, and the
-        frames are independent. 'track': every frame but the first is also
-        fitted from the previous frame's fit (moved with the root of the
-        chains joints) and keeps the fit of the lower cost; the frame's
-        :data:`MAX_EVALUATIONS` are shared by the two. The frames are fitted
-        in order in runs of :data:`TRACK_FRAMES`, the runs in parallel; a
-        run's previous fit for its first frame is that frame's
-        predecessor fitted from its own start.
-        A start whose fit swaps a limb's left and right against the previous
-        frame's fit is not kept unless both do.
-    sides : ((P, 2) int64, tuple of str), optional
-        Left/right joint pairs and their limbs
-        (:func:`reebkin.kin.laterality.left_right_pairs`) for that test;
-        default none (no limb is tested).
+        frames are independent. 'track': every frame but the first of a run
+        of :data:`TRACK_FRAMES` is also fitted from the previous frame's fit
+        (moved with the root of the chains joints) and keeps the fit of the
+        lower cost; the frame's :data:`MAX_EVALUATIONS` are shared by the two.
     workers : int
         Processes fitting runs of frames at once (the runs are fixed by the
         clip, so the result does not depend on it).
@@ -608,9 +549,7 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
     pairs = median_pair_distances(positions, rigid_groups)
     runs = [np.arange(a, min(a + TRACK_FRAMES, len(positions)))
             for a in range(0, len(positions), TRACK_FRAMES)]
-    if sides is None:
-        sides = (np.zeros((0, 2), dtype=np.int64), ())
-    task = (positions, parents, lengths, volumes, radii, pairs, weights, runs, starts, sides)
+    task = (positions, parents, lengths, volumes, radii, pairs, weights, runs, starts)
     done = map_frames(_fit_run, task, range(len(runs)), workers=workers)
     out = np.concatenate([x for x, _ in done]) if done else np.zeros((0,) + positions.shape[1:])
     if starts == "track":
