@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
-from reebkin.kin.shapefit import (MAX_EVALUATIONS, TRACK_FRAMES, ShapeFitWeights, VolumeField,
+from reebkin.kin.shapefit import (TRACK_EVALUATIONS, TRACK_FRAMES, ShapeFitWeights, VolumeField,
                                   _Articulation, _fit_pose, fit_frame, fit_volumes, link_radii)
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -314,7 +314,7 @@ def test_tracked_fit_keeps_the_lower_cost_of_its_two_starts():
     for f in (1, 2):
         fits = [_fit_pose(starts[f], parents, lengths, field, radii, rigid_pairs=(),
                           weights=None, coverage=None, silhouettes=None, init=init,
-                          evaluations=MAX_EVALUATIONS // 2)
+                          evaluations=TRACK_EVALUATIONS)
                 for init in (None, prev + (starts[f, 0] - starts[f - 1, 0]))]
         best = min(fits, key=lambda fit: fit[1])[0]
         np.testing.assert_allclose(tracked[f], best, atol=1e-12)
@@ -329,9 +329,13 @@ def test_runs_of_tracked_frames_do_not_depend_on_the_workers():
     clip = [(occ, np.zeros(3), VOXEL)] * n
     one, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="track")
     two, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="track", workers=2)
-    own, _ = fit_volumes(starts, parents, lengths, clip, radii=radii, starts="prior")
     np.testing.assert_array_equal(one, two)
-    np.testing.assert_array_equal(one[[0, TRACK_FRAMES]], own[[0, TRACK_FRAMES]])
+    field = VolumeField(occ, np.zeros(3), VOXEL)
+    for f in (0, TRACK_FRAMES):
+        own, _ = _fit_pose(starts[f], parents, lengths, field, radii, rigid_pairs=(),
+                           weights=None, coverage=None, silhouettes=None, init=None,
+                           evaluations=2 * TRACK_EVALUATIONS)
+        np.testing.assert_allclose(one[f], own, atol=1e-12)
 
 
 def test_fit_volumes_rejects_an_unknown_start():

@@ -23,8 +23,7 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
   walk from 22.7 to 20.8 mm).
 
 The fit has several minima, and where it starts decides which it reaches.
-By default (``starts='track'``, :func:`fit_volumes`) each frame is fitted
-twice, from its own chains joints and from the previous frame's fit moved
+With ``starts='track'`` (:func:`fit_volumes`) each frame is fitted twice, from its own chains joints and from the previous frame's fit moved
 with the chains root, and keeps the fit of the lower cost. The continuity
 lies in where the fit starts, not in its cost, so a limb that moves fast is
 not held back: the frame's own start wins there.
@@ -75,10 +74,13 @@ MIN_RADIUS_FRAMES = 3
 #: Soft-L1 scale (m) of the robust loss: a residual beyond a few centimetres (a ghost
 #: volume of the hull, an end node on the wrong tip) weighs by its size, not its square.
 LOSS_SCALE_M = 0.03
-#: Function evaluations per frame (each with its Jacobian), shared evenly by the frame's
-#: starts. Two starts of 12 evaluations beat one of 30 on the development datasets (mean Edist
-#: 1.579 % against 1.626) at about its cost; one start cut to 12 did worse (1.654).
-MAX_EVALUATIONS = 24
+#: Function evaluations of a frame's fit from one start (each with its Jacobian); the fit
+#: starts near its answer.
+MAX_EVALUATIONS = 30
+#: Function evaluations of each of a tracked frame's two starts (``starts='track'``); a run's
+#: first frame, which has one start, gets twice as many. Mean Edist of the development
+#: datasets: two starts of 12 1.578 %, of 8 1.623, one start of 30 1.626 (of 12: 1.654).
+TRACK_EVALUATIONS = 12
 #: Frames of a run fitted in order, each but the first also started from the previous one's
 #: fit. Runs are fitted in parallel and the first frame of each has its own start only.
 #: Mean Edist of the development datasets with runs of 8 and 20 frames: 1.596 and 1.579 %.
@@ -477,13 +479,16 @@ def _fit_run(task, r):
         q = field.samples(COVERAGE_SAMPLES) if (weights or ShapeFitWeights()).coverage > 0 else None
         fit = functools.partial(_fit_pose, positions[f], parents, lengths, field, radii,
                                 rigid_pairs=pairs, weights=weights, coverage=q, silhouettes=views)
-        two = starts == "track" and prev is not None
-        x, cost = fit(init=None, evaluations=MAX_EVALUATIONS // 2 if two else MAX_EVALUATIONS)
+        if starts == "prior":
+            out.append(fit(init=None, evaluations=MAX_EVALUATIONS)[0])
+            continue
+        two = prev is not None
+        x, cost = fit(init=None, evaluations=TRACK_EVALUATIONS * (1 if two else 2))
         if two:
             # The previous fit moved with the root of the chains joints: a jump or a stride
             # moves the whole body between frames, the pose much less.
             x_track, cost_track = fit(init=prev + (positions[f, 0] - positions[f - 1, 0]),
-                                      evaluations=MAX_EVALUATIONS // 2)
+                                      evaluations=TRACK_EVALUATIONS)
             if cost_track < cost:
                 x, tracked = x_track, tracked + 1
         out.append(x)
@@ -492,7 +497,7 @@ def _fit_run(task, r):
 
 
 def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
-                rigid_groups=(), weights=None, radii=None, starts="track", workers=1):
+                rigid_groups=(), weights=None, radii=None, starts="prior", workers=1):
     """Every frame's joints fitted into its hull and silhouettes.
 
     Parameters
@@ -517,7 +522,7 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
         frames are independent. 'track': every frame but the first of a run
         of :data:`TRACK_FRAMES` is also fitted from the previous frame's fit
         (moved with the root of the chains joints) and keeps the fit of the
-        lower cost; the frame's :data:`MAX_EVALUATIONS` are shared by the two.
+        lower cost, each start with :data:`TRACK_EVALUATIONS`.
     workers : int
         Processes fitting runs of frames at once (the runs are fixed by the
         clip, so the result does not depend on it).
