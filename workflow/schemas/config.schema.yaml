@@ -825,8 +825,9 @@ properties:
           also from the previous frame''s fit, moved with the root of the frame''s own joints, and the
           fit of the lower cost is kept; the frames are fitted in order in runs of reebkin.kin.shapefit.TRACK_FRAMES,
           the runs in parallel. ''track'' lowered the mean Edist of the development datasets from 1.626
-          to 1.578 % of height for 1.3x the fit''s time (README, session 13).'
-        default: track
+          to 1.578 % of height, but takes the fit 1.3x as long and the default run past 60 s (README,
+          session 13).'
+        default: prior
       chain_pose_smooth:
         type: boolean
         description: 'Method ''chains'' with chain_pose_fit ''volume'': smooth the fitted joints in time

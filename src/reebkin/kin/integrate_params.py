@@ -117,7 +117,7 @@ class IntegrateParams:
                                        "graph lost (an arm against the torso) in its own voxels; "
                                        "0 leaves the bones only inside the hull and silhouettes.",
                                        minimum=0.0)
-    chain_pose_starts: str = param("track", "Method 'chains' with chain_pose_fit 'volume': "
+    chain_pose_starts: str = param("prior", "Method 'chains' with chain_pose_fit 'volume': "
                                    "where each frame's fit starts. 'prior': from the frame's own "
                                    "joints read off its Reeb graph, every frame on its own. "
                                    "'track': also from the previous frame's fit, moved with the "
@@ -125,8 +125,8 @@ class IntegrateParams:
                                    "cost is kept; the frames are fitted in order in runs of "
                                    "reebkin.kin.shapefit.TRACK_FRAMES, the runs in parallel. "
                                    "'track' lowered the mean Edist of the development datasets "
-                                   "from 1.626 to 1.578 % of height for 1.3x the fit's time "
-                                   "(README, session 13).",
+                                   "from 1.626 to 1.578 % of height, but takes the fit 1.3x as "
+                                   "long and the default run past 60 s (README, session 13).",
                                    choices=FIT_STARTS)
     chain_pose_smooth: bool = param(False, "Method 'chains' with chain_pose_fit 'volume': smooth "
                                     "the fitted joints in time (the chain_smooth window). The fit "

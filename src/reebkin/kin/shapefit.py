@@ -23,7 +23,7 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
   walk from 22.7 to 20.8 mm).
 
 The fit has several minima, and where it starts decides which it reaches.
-By default (``starts='track'``, :func:`fit_volumes`) each frame is fitted twice, from its own chains joints and from the previous frame's fit moved
+With ``starts='track'`` (:func:`fit_volumes`) each frame is fitted twice, from its own chains joints and from the previous frame's fit moved
 with the chains root, and keeps the fit of the lower cost. The continuity
 lies in where the fit starts, not in its cost, so a limb that moves fast is
 not held back: the frame's own start wins there.
@@ -497,7 +497,7 @@ def _fit_run(task, r):
 
 
 def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
-                rigid_groups=(), weights=None, radii=None, starts="track", workers=1):
+                rigid_groups=(), weights=None, radii=None, starts="prior", workers=1):
     """Every frame's joints fitted into its hull and silhouettes.
 
     Parameters
