@@ -524,8 +524,8 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
         (moved with the root of the chains joints) and keeps the fit of the
         lower cost, each start with :data:`TRACK_EVALUATIONS`.
     workers : int
-        Processes fitting runs of frames at once (the runs are fixed by the
-        clip, so the result does not depend on it).
+        Processes fitting frames ('prior') or runs of frames ('track') at once
+        (the runs are fixed by the clip, so the result does not depend on it).
 
     Returns
     -------
@@ -552,8 +552,11 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
     if radii is None:
         radii = link_radii(positions, parents, volumes, observed=observed, workers=workers)
     pairs = median_pair_distances(positions, rigid_groups)
-    runs = [np.arange(a, min(a + TRACK_FRAMES, len(positions)))
-            for a in range(0, len(positions), TRACK_FRAMES)]
+    # Frames fitted on their own go to the workers one at a time, as before runs existed: a
+    # clip of one run would otherwise be fitted in this process, with the job's BLAS threads,
+    # whose rounding can pick another of a frame's minima.
+    step = TRACK_FRAMES if starts == "track" else 1
+    runs = [np.arange(a, min(a + step, len(positions))) for a in range(0, len(positions), step)]
     task = (positions, parents, lengths, volumes, radii, pairs, weights, runs, starts)
     done = map_frames(_fit_run, task, range(len(runs)), workers=workers)
     out = np.concatenate([x for x, _ in done]) if done else np.zeros((0,) + positions.shape[1:])
