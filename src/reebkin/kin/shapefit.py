@@ -23,8 +23,9 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
   walk from 22.7 to 20.8 mm).
 
 The fit has several minima, and where it starts decides which it reaches.
-With ``starts='track'`` (:func:`fit_volumes`) each frame is fitted twice, from its own chains joints and from the previous frame's fit moved
-with the chains root, and keeps the fit of the lower cost. The continuity
+With ``starts='track'`` (:func:`fit_volumes`) each frame is fitted twice,
+from its own chains joints and from the previous frame's fit moved with the
+chains root, and keeps the fit of the lower cost. The continuity
 lies in where the fit starts, not in its cost, so a limb that moves fast is
 not held back: the frame's own start wins there.
 
@@ -83,7 +84,8 @@ MAX_EVALUATIONS = 30
 TRACK_EVALUATIONS = 12
 #: Frames of a run fitted in order, each but the first also started from the previous one's
 #: fit. Runs are fitted in parallel and the first frame of each has its own start only.
-#: Mean Edist of the development datasets with runs of 8 and 20 frames: 1.596 and 1.579 %.
+#: Mean Edist of the development datasets with runs of 8 frames 1.596 % (a run's first frame
+#: at 12 evaluations), with runs of 20 1.578 % (as shipped).
 TRACK_FRAMES = 20
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
@@ -476,9 +478,9 @@ def _fit_run(task, r):
         shape = _as_shape(volumes[f])
         field = VolumeField(shape.occupancy, shape.origin, shape.voxel_size)
         views = SilhouetteField(shape.cameras, shape.masks) if shape.cameras else None
-        q = field.samples(COVERAGE_SAMPLES) if (weights or ShapeFitWeights()).coverage > 0 else None
         fit = functools.partial(_fit_pose, positions[f], parents, lengths, field, radii,
-                                rigid_pairs=pairs, weights=weights, coverage=q, silhouettes=views)
+                                rigid_pairs=pairs, weights=weights, coverage=None,
+                                silhouettes=views)
         if starts == "prior":
             out.append(fit(init=None, evaluations=MAX_EVALUATIONS)[0])
             continue
