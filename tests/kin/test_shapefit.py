@@ -8,7 +8,7 @@ import pytest
 
 from reebkin.errors import ReebkinError
 from reebkin.kin.shapefit import (TRACK_EVALUATIONS, TRACK_FRAMES, ShapeFitWeights, VolumeField,
-                                  _Articulation, _fit_pose, fit_frame, fit_volumes, link_radii)
+                                  _Articulation, _compress, _fit_pose, fit_frame, fit_volumes, link_radii)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _cameras import look_at  # noqa: E402
@@ -343,3 +343,43 @@ def test_fit_volumes_rejects_an_unknown_start():
     start = np.array([[[0.12, 0.15, 0.15], [0.37, 0.15, 0.15], [0.55, 0.15, 0.15]]])
     with pytest.raises(ValueError, match="'track', 'prior'"):
         fit_volumes(start, PARENTS, LENGTHS, [(occ, origin, VOXEL)], starts="previous")
+
+
+@pytest.mark.parametrize("rows", [0, 1, 5, 6, 7, 40])
+def test_compressed_residuals_keep_the_least_squares_model(rows):
+    rng = np.random.default_rng(rows)
+    jac, res = rng.normal(size=(rows, 6)), rng.normal(size=rows)
+    kept = (jac.copy(), res.copy())
+    rc, jc = _compress(res, jac)
+    assert rc.shape == (7,) and jc.shape == (7, 6)
+    np.testing.assert_allclose(jc.T @ jc, jac.T @ jac, atol=1e-12)
+    np.testing.assert_allclose(jc.T @ rc, jac.T @ res, atol=1e-12)
+    assert rc @ rc == pytest.approx(res @ res, abs=1e-12)
+    np.testing.assert_array_equal(jac, kept[0])
+    np.testing.assert_array_equal(res, kept[1])
+
+
+def test_a_solve_on_compressed_residuals_takes_the_full_solve_steps():
+    # A sum of two decaying exponentials sampled at 200 times: a smooth problem whose
+    # trust-region path is the same whichever residuals the solver sees.
+    from scipy.optimize import least_squares
+
+    t = np.linspace(0.0, 4.0, 200)
+    truth = np.array([2.0, 1.3, 0.5, 0.2])
+    y = truth[0] * np.exp(-truth[1] * t) + truth[2] * np.exp(-truth[3] * t)
+
+    def res(p):
+        return p[0] * np.exp(-p[1] * t) + p[2] * np.exp(-p[3] * t) - y
+
+    def jac(p):
+        e1, e2 = np.exp(-p[1] * t), np.exp(-p[3] * t)
+        return np.stack([e1, -p[0] * t * e1, e2, -p[2] * t * e2], axis=1)
+
+    x0 = np.array([1.0, 1.0, 1.0, 0.1])
+    full = least_squares(res, x0, jac=jac, method="trf", x_scale="jac")
+    small = least_squares(lambda p: _compress(res(p), jac(p))[0], x0,
+                          jac=lambda p: _compress(res(p), jac(p))[1], method="trf", x_scale="jac")
+    assert small.nfev == full.nfev and small.njev == full.njev
+    np.testing.assert_allclose(small.x, full.x, rtol=1e-8)
+    assert small.cost == pytest.approx(full.cost, abs=1e-14)
+    np.testing.assert_allclose(small.x, truth, rtol=1e-5)

@@ -821,13 +821,12 @@ properties:
         - track
         - prior
         description: 'Method ''chains'' with chain_pose_fit ''volume'': where each frame''s fit starts.
-          ''prior'': from the frame''s own joints read off its Reeb graph, every frame on its own. ''track'':
-          also from the previous frame''s fit, moved with the root of the frame''s own joints, and the
-          fit of the lower cost is kept; the frames are fitted in order in runs of reebkin.kin.shapefit.TRACK_FRAMES,
-          the runs in parallel. ''track'' lowered the mean Edist of the development datasets from 1.626
-          to 1.578 % of height, but takes the fit 1.3x as long and the default run past 60 s (README,
-          session 13).'
-        default: prior
+          ''track'': from the frame''s own joints read off its Reeb graph and from the previous frame''s
+          fit, moved with the root of the frame''s own joints, and the fit of the lower cost is kept;
+          the frames are fitted in order in runs of reebkin.kin.shapefit.TRACK_FRAMES, the runs in parallel
+          (mean Edist of the development datasets 1.576 % of height, README, session 14). ''prior'': from
+          the frame''s own joints only, every frame on its own (1.626 %).'
+        default: track
       chain_pose_smooth:
         type: boolean
         description: 'Method ''chains'' with chain_pose_fit ''volume'': smooth the fitted joints in time

@@ -117,16 +117,15 @@ class IntegrateParams:
                                        "graph lost (an arm against the torso) in its own voxels; "
                                        "0 leaves the bones only inside the hull and silhouettes.",
                                        minimum=0.0)
-    chain_pose_starts: str = param("prior", "Method 'chains' with chain_pose_fit 'volume': "
-                                   "where each frame's fit starts. 'prior': from the frame's own "
-                                   "joints read off its Reeb graph, every frame on its own. "
-                                   "'track': also from the previous frame's fit, moved with the "
-                                   "root of the frame's own joints, and the fit of the lower "
-                                   "cost is kept; the frames are fitted in order in runs of "
-                                   "reebkin.kin.shapefit.TRACK_FRAMES, the runs in parallel. "
-                                   "'track' lowered the mean Edist of the development datasets "
-                                   "from 1.626 to 1.578 % of height, but takes the fit 1.3x as "
-                                   "long and the default run past 60 s (README, session 13).",
+    chain_pose_starts: str = param(FIT_STARTS[0], "Method 'chains' with chain_pose_fit 'volume': "
+                                   "where each frame's fit starts. 'track': from the frame's own "
+                                   "joints read off its Reeb graph and from the previous frame's "
+                                   "fit, moved with the root of the frame's own joints, and the "
+                                   "fit of the lower cost is kept; the frames are fitted in order "
+                                   "in runs of reebkin.kin.shapefit.TRACK_FRAMES, the runs in "
+                                   "parallel (mean Edist of the development datasets 1.576 % of "
+                                   "height, README, session 14). 'prior': from the frame's own "
+                                   "joints only, every frame on its own (1.626 %).",
                                    choices=FIT_STARTS)
     chain_pose_smooth: bool = param(False, "Method 'chains' with chain_pose_fit 'volume': smooth "
                                     "the fitted joints in time (the chain_smooth window). The fit "

@@ -3,7 +3,8 @@
 The per-frame fits of the integration (:mod:`reebkin.kin.chainrefine`,
 :mod:`reebkin.kin.shapefit`) do not depend on one another. A job that is
 given several threads runs them in that many processes; each worker keeps one
-BLAS thread, since the job's threads are the workers. The workers are forked,
+BLAS thread, since the job's threads are the workers, and so does a map run in
+the job's own process. The workers are forked,
 so a task (the clip's arrays, a lazy sequence of the frames' hulls) is
 inherited, not pickled; only each frame's result travels back. The result is
 the same for any number of workers.
@@ -23,6 +24,15 @@ def _one_blas_thread():
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1)
+
+
+def _in_process(func, task, frames):
+    # One BLAS thread here too: a threaded BLAS rounds differently, and a fit with several
+    # minima can then reach another, so the result would depend on the workers.
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return [func(task, f) for f in frames]
 
 
 def _call(f):
@@ -58,7 +68,7 @@ def map_frames(func, task, frames, *, workers=1):
     global _TASK
     frames = list(frames)
     if workers <= 1 or len(frames) < 2:
-        return [func(task, f) for f in frames]
+        return _in_process(func, task, frames)
     _TASK = (func, task)
     try:
         with multiprocessing.get_context("fork").Pool(min(workers, len(frames)),

@@ -23,7 +23,7 @@ link or rigid group: lengths and the pelvis and thorax shapes exact), so that
   walk from 22.7 to 20.8 mm).
 
 The fit has several minima, and where it starts decides which it reaches.
-With ``starts='track'`` (:func:`fit_volumes`) each frame is fitted twice,
+With ``starts='track'`` (:func:`fit_volumes`, the default) each frame is fitted twice,
 from its own chains joints and from the previous frame's fit moved with the
 chains root, and keeps the fit of the lower cost. The continuity
 lies in where the fit starts, not in its cost, so a limb that moves fast is
@@ -87,6 +87,10 @@ TRACK_EVALUATIONS = 12
 #: Mean Edist of the development datasets with runs of 8 frames 1.596 % (a run's first frame
 #: at 12 evaluations), with runs of 20 1.578 % (as shipped).
 TRACK_FRAMES = 20
+#: Weight of the parameters themselves (per metre and radian): a twist of an end link about
+#: its bone moves no joint, and this fixes such directions, which the solver would otherwise
+#: take as far as its rounding leads (a rotation of 55 rad).
+PARAMETER_DAMPING = 1e-4
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
 FIT_TOLERANCE = 1e-4
@@ -206,7 +210,7 @@ def _right_jacobian(w):
 
 
 def _coverage(q, x, per_joint, parents, links, radii):
-    """Coverage residuals (k,) of hull points `q` and, with `per_joint`, their Jacobian (k, P)."""
+    """Coverage residuals of hull points `q`: the nonzero ones (h,), their rows (h,) and Jacobian (h, P)."""
     pa, pb = x[parents[links]], x[links]
     seg = pb - pa
     rel = q[:, None] - pa[None]
@@ -217,19 +221,56 @@ def _coverage(q, x, per_joint, parents, links, radii):
     k = np.argmin(dist - radii[links][None], axis=1)
     rows = np.arange(len(q))
     rc = dist[rows, k] - radii[links][k]
-    on = rc > 0.0
-    if per_joint is None:
-        return np.where(on, rc, 0.0), None
-    # Most voxels are explained: their rows of the Jacobian are zero and are not computed.
-    hit = np.flatnonzero(on)
+    # Most voxels are explained: their residuals and rows of the Jacobian are zero.
+    hit = np.flatnonzero(rc > 0.0)
     kh = k[hit]
     u = gap[hit, kh] / np.maximum(dist[hit, kh], _TINY)[:, None]
     sk = s[hit, kh]
     dq = -((1.0 - sk)[:, None, None] * per_joint[parents[links][kh]]
            + sk[:, None, None] * per_joint[links[kh]])
-    jac = np.zeros((len(q), per_joint.shape[-1]))
-    jac[hit] = np.einsum("qc,qcn->qn", u, dq)
-    return np.where(on, rc, 0.0), jac
+    return rc[hit], hit, np.einsum("qc,qcn->qn", u, dq)
+
+
+def _compress(res, jac):
+    """A residual vector (P+1,) and Jacobian (P+1, P) with the least-squares model of `res`, `jac`.
+
+    Parameters
+    ----------
+    res : (k,) float64
+        Residuals (the ones that are zero with a zero row of `jac` may be left out).
+    jac : (k, P) float64
+
+    Returns
+    -------
+    res : (P + 1,) float64
+    jac : (P + 1, P) float64
+        ``jac.T @ jac``, ``jac.T @ res`` and ``res @ res`` equal the input's.
+
+    Notes
+    -----
+    With ``jac = Q R`` (the reduced QR decomposition) the residuals become
+    ``Q^T res``, padded with zeros to P, and the norm of the part of `res`
+    that ``Q`` does not span; the Jacobian becomes ``R``, padded with zero rows.
+    The trust-region steps, the cost, the gradient and the column scales of a
+    least-squares solver depend on these alone, so the steps are those of the
+    full problem while the solver's SVD is of a (P+1) x P matrix.
+
+    Examples
+    --------
+    >>> r, j = np.array([1.0, 2.0, 2.0]), np.array([[1.0], [0.0], [0.0]])
+    >>> rc, jc = _compress(r, j)
+    >>> rc.shape, jc.shape, float(rc @ rc), float((jc.T @ rc)[0]), float((jc.T @ jc)[0, 0])
+    ((2,), (2, 1), 9.0, 1.0, 1.0)
+    """
+    n = jac.shape[1]
+    q, r = np.linalg.qr(jac)
+    proj = q.T @ res
+    out = np.zeros(n + 1)
+    out[:len(proj)] = proj
+    out[n] = np.linalg.norm(res - q @ proj)
+    jc = np.zeros((n + 1, n))
+    jc[:len(r)] = r
+    return out, jc
 
 
 def _soft_l1(r, scale):
@@ -338,6 +379,9 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
       sample's depth (:class:`~reebkin.kin.silhouettefield.SilhouetteField`);
     * coverage: per hull point ``max(min_j (|q - bone_j| - radius_j), 0)``;
     * prior: ``x - joints``;
+    * damping: :data:`PARAMETER_DAMPING` times the parameters, so that the
+      directions that move no joint (an end link's twist about its bone) stay
+      put and every step of the solver is well posed;
 
     the samples of one bone weighing together as one residual of the bone.
     The data terms vanish where the data agree with the bones, so the
@@ -345,7 +389,10 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
     the frame where the chains put it, and a limb outside the body moves
     the least way into it. They are minimised by
     :func:`scipy.optimize.least_squares` (trust-region reflective) with the
-    analytic Jacobian. The data terms go through a soft-L1 loss of scale
+    analytic Jacobian, on the residuals compressed by :func:`_compress`: the
+    terms' nonzero rows (a few hundred of the few thousand) reduced to P+1 by a
+    QR decomposition, so that the solver's SVD at each step is of a small
+    matrix while its steps are those of the full problem. The data terms go through a soft-L1 loss of scale
     :data:`LOSS_SCALE_M` (a ghost of the hull or a mask with a hole weighs by
     its size, not its square; :func:`_soft_l1`); the anchors do not, so they
     hold a joint however far the data pull it
@@ -410,63 +457,62 @@ def _fit_pose(joints, parents, lengths, field, radii, *, rigid_pairs, weights, c
              "prior": w.prior}
     cache = {}
 
-    def evaluate(params, with_jac=True):
-        # least_squares asks for the residuals at every trial step and for the Jacobian only
-        # at the accepted ones: a trial pays for the distances alone.
+    def evaluate(params):
+        # The solver asks for the residuals at every trial step and for the Jacobian at the
+        # accepted ones; the compressed residuals need the Jacobian at each point (one cache).
         key = params.tobytes()
-        hit = cache.get(key)
-        if hit is not None and (hit[1] is not None or not with_jac):
-            return hit
+        if key in cache:
+            return cache[key]
         x, glob = art.joints(params)
-        per_joint = art.jacobian(params, x, glob).reshape(n_j, 3, -1) if with_jac else None
-        res, jac = [], []
+        per_joint = art.jacobian(params, x, glob).reshape(n_j, 3, -1)
         a, b = x[sample_a], x[sample_b]
         pts = ta[:, None] * a + (1.0 - ta)[:, None] * b
-        if with_jac:
-            dp = ta[:, None, None] * per_joint[sample_a] + (1.0 - ta)[:, None, None] * per_joint[sample_b]
+        res, jac = [], []
+
+        def moved(i):
+            # d sample / d params (len(i), 3, P) of the bone samples `i`.
+            return (ta[i, None, None] * per_joint[sample_a[i]]
+                    + (1.0 - ta[i])[:, None, None] * per_joint[sample_b[i]])
+
         if w.inside > 0:
             # Inside: bone samples pulled a share of their thickness into the hull.
-            d, grad = field(pts) if with_jac else (field.distance(pts), None)
-            r = d + depth
-            on = r > 0.0
-            res.append(scale["inside"] * np.where(on, r, 0.0))
-            if with_jac:
-                jac.append(scale["inside"] * on[:, None] * np.einsum("sc,scn->sn", grad, dp))
+            r = field.distance(pts) + depth
+            on = np.flatnonzero(r > 0.0)
+            _, grad = field(pts[on])
+            res.append(scale["inside"] * r[on])
+            jac.append(scale["inside"] * np.einsum("sc,scn->sn", grad, moved(on)))
         if use_sil:
             # Silhouettes: each camera pulls a bone sample outside its silhouette back in.
-            d, grad = silhouettes(pts) if with_jac else (silhouettes.distance(pts), None)
-            r = d - SILHOUETTE_MARGIN_M
-            on = r > 0.0
-            res.append(scale["silhouette"] * np.where(on, r, 0.0).ravel())
-            if with_jac:
-                jac.append(scale["silhouette"] * (on[..., None] * np.einsum(
-                    "skc,scn->skn", grad, dp)).reshape(-1, art.size))
+            r = silhouettes.distance(pts) - SILHOUETTE_MARGIN_M
+            seen = np.flatnonzero(np.any(r > 0.0, axis=1))
+            _, grad = silhouettes(pts[seen])
+            i, c = np.nonzero(r[seen] > 0.0)
+            res.append(scale["silhouette"] * r[seen[i], c])
+            jac.append(scale["silhouette"] * np.einsum("sc,scn->sn", grad[i, c],
+                                                       moved(seen[i])))
         if len(q):
-            r, j = _coverage(q, x, per_joint, parents, links, radii)
+            r, _, j = _coverage(q, x, per_joint, parents, links, radii)
             res.append(scale["coverage"] * r)
-            if with_jac:
-                jac.append(scale["coverage"] * j)
+            jac.append(scale["coverage"] * j)
         # The robust loss is the data terms' only: the anchors below stay quadratic, so a
         # joint the data pull far still costs its full displacement.
-        if res:
-            data = np.concatenate(res)
-            if with_jac:
-                jac = [_soft_l1_jacobian(data, np.vstack(jac), LOSS_SCALE_M)]
-            res = [_soft_l1(data, LOSS_SCALE_M)]
-        res.append(scale["prior"] * (x - start).ravel())
-        if with_jac:
-            jac.append(scale["prior"] * per_joint.reshape(-1, art.size))
+        data = np.concatenate(res) if res else np.zeros(0)
+        jac = [_soft_l1_jacobian(data, np.vstack(jac) if jac else np.zeros((0, art.size)),
+                                 LOSS_SCALE_M), scale["prior"] * per_joint.reshape(-1, art.size),
+               PARAMETER_DAMPING * np.eye(art.size)]
+        res = [_soft_l1(data, LOSS_SCALE_M), scale["prior"] * (x - start).ravel(),
+               PARAMETER_DAMPING * params]
         cache.clear()
-        cache[key] = (np.concatenate(res), np.vstack(jac) if with_jac else None, x)
+        cache[key] = _compress(np.concatenate(res), np.vstack(jac)) + (x,)
         return cache[key]
 
     from scipy.optimize import least_squares
 
-    fit = least_squares(lambda p: evaluate(p, False)[0], np.zeros(art.size),
+    fit = least_squares(lambda p: evaluate(p)[0], np.zeros(art.size),
                         jac=lambda p: evaluate(p)[1],
                         method="trf", loss="linear",
                         max_nfev=evaluations, x_scale="jac", ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
-    return evaluate(fit.x, False)[2].copy(), float(fit.cost)
+    return evaluate(fit.x)[2].copy(), float(fit.cost)
 
 
 def _fit_run(task, r):
@@ -499,7 +545,7 @@ def _fit_run(task, r):
 
 
 def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
-                rigid_groups=(), weights=None, radii=None, starts="prior", workers=1):
+                rigid_groups=(), weights=None, radii=None, starts=FIT_STARTS[0], workers=1):
     """Every frame's joints fitted into its hull and silhouettes.
 
     Parameters
@@ -520,11 +566,12 @@ def fit_volumes(positions, parents, lengths, volumes, *, observed=None,
     radii : (J,) float64, optional
         Link thicknesses; default learnt with :func:`link_radii`.
     starts : {'track', 'prior'}
-        'prior': each frame's fit starts from its own chains joints, and the
-        frames are independent. 'track': every frame but the first of a run
-        of :data:`TRACK_FRAMES` is also fitted from the previous frame's fit
-        (moved with the root of the chains joints) and keeps the fit of the
-        lower cost, each start with :data:`TRACK_EVALUATIONS`.
+        'track' (the default): every frame but the first of a run of
+        :data:`TRACK_FRAMES` is fitted both from its own chains joints and
+        from the previous frame's fit (moved with the root of the chains
+        joints) and keeps the fit of the lower cost, each start with
+        :data:`TRACK_EVALUATIONS`. 'prior': each frame's fit starts from its
+        own chains joints only, and the frames are independent.
     workers : int
         Processes fitting frames ('prior') or runs of frames ('track') at once
         (the runs are fixed by the clip, so the result does not depend on it).

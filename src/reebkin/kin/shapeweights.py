@@ -11,7 +11,9 @@ import dataclasses
 __all__ = ["ShapeFitWeights", "FIT_STARTS"]
 
 #: Where each frame's volume fit starts (:func:`reebkin.kin.shapefit.fit_volumes`): 'track'
-#: also from the previous frame's fit, 'prior' from the frame's own chains joints only.
+#: also from the previous frame's fit, 'prior' from the frame's own chains joints only. The
+#: first is the default: mean Edist of the development datasets 1.576 % of height against
+#: 1.626 (README, "Generalisation ... (session 14)").
 FIT_STARTS = ("track", "prior")
 
 
