@@ -8,7 +8,8 @@ import pytest
 
 from reebkin.errors import ReebkinError
 from reebkin.kin.shapefit import (TRACK_EVALUATIONS, TRACK_FRAMES, ShapeFitWeights, VolumeField,
-                                  _Articulation, _compress, _fit_pose, fit_frame, fit_volumes, link_radii)
+                                  _Articulation, _compress, _fit_pose, fit_frame, fit_volumes,
+                                  link_radii)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _cameras import look_at  # noqa: E402

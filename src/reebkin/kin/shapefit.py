@@ -80,7 +80,9 @@ LOSS_SCALE_M = 0.03
 MAX_EVALUATIONS = 30
 #: Function evaluations of each of a tracked frame's two starts (``starts='track'``); a run's
 #: first frame, which has one start, gets twice as many. Mean Edist of the development
-#: datasets: two starts of 12 1.578 %, of 8 1.623, one start of 30 1.626 (of 12: 1.654).
+#: datasets (session 13's fit, before :func:`_compress` and :data:`PARAMETER_DAMPING`): two
+#: starts of 12 1.578 %, of 8 1.623, one start of 30 1.626 (of 12: 1.654); with both, two
+#: starts of 12 1.575 %.
 TRACK_EVALUATIONS = 12
 #: Frames of a run fitted in order, each but the first also started from the previous one's
 #: fit. Runs are fitted in parallel and the first frame of each has its own start only.
@@ -89,7 +91,8 @@ TRACK_EVALUATIONS = 12
 TRACK_FRAMES = 20
 #: Weight of the parameters themselves (per metre and radian): a twist of an end link about
 #: its bone moves no joint, and this fixes such directions, which the solver would otherwise
-#: take as far as its rounding leads (a rotation of 55 rad).
+#: take as far as its rounding leads (a rotation of 55 rad). Not tuned: a turn of 1 rad costs
+#: 5e-9, against a frame's fitted cost of 5e-5 to 2e-3 on the walk.
 PARAMETER_DAMPING = 1e-4
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
@@ -210,7 +213,7 @@ def _right_jacobian(w):
 
 
 def _coverage(q, x, per_joint, parents, links, radii):
-    """Coverage residuals of hull points `q`: the nonzero ones (h,), their rows (h,) and Jacobian (h, P)."""
+    """The nonzero coverage residuals (h,) of hull points `q` and their Jacobian (h, P)."""
     pa, pb = x[parents[links]], x[links]
     seg = pb - pa
     rel = q[:, None] - pa[None]
@@ -228,11 +231,11 @@ def _coverage(q, x, per_joint, parents, links, radii):
     sk = s[hit, kh]
     dq = -((1.0 - sk)[:, None, None] * per_joint[parents[links][kh]]
            + sk[:, None, None] * per_joint[links[kh]])
-    return rc[hit], hit, np.einsum("qc,qcn->qn", u, dq)
+    return rc[hit], np.einsum("qc,qcn->qn", u, dq)
 
 
 def _compress(res, jac):
-    """A residual vector (P+1,) and Jacobian (P+1, P) with the least-squares model of `res`, `jac`.
+    """Residuals (P+1,) and a Jacobian (P+1, P) with the least-squares model of `res`, `jac`.
 
     Parameters
     ----------
@@ -259,8 +262,9 @@ def _compress(res, jac):
     --------
     >>> r, j = np.array([1.0, 2.0, 2.0]), np.array([[1.0], [0.0], [0.0]])
     >>> rc, jc = _compress(r, j)
-    >>> rc.shape, jc.shape, float(rc @ rc), float((jc.T @ rc)[0]), float((jc.T @ jc)[0, 0])
-    ((2,), (2, 1), 9.0, 1.0, 1.0)
+    >>> j0 = jc[:, 0]
+    >>> rc.shape, jc.shape, [round(float(v), 9) for v in (rc @ rc, rc @ j0, j0 @ j0)]
+    ((2,), (2, 1), [9.0, 1.0, 1.0])
     """
     n = jac.shape[1]
     q, r = np.linalg.qr(jac)
@@ -392,10 +396,11 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
     analytic Jacobian, on the residuals compressed by :func:`_compress`: the
     terms' nonzero rows (a few hundred of the few thousand) reduced to P+1 by a
     QR decomposition, so that the solver's SVD at each step is of a small
-    matrix while its steps are those of the full problem. The data terms go through a soft-L1 loss of scale
-    :data:`LOSS_SCALE_M` (a ghost of the hull or a mask with a hole weighs by
-    its size, not its square; :func:`_soft_l1`); the anchors do not, so they
-    hold a joint however far the data pull it
+    matrix while its steps are those of the full problem. The data terms go
+    through a soft-L1 loss of scale :data:`LOSS_SCALE_M` (a ghost of the hull
+    or a mask with a hole weighs by its size, not its square;
+    :func:`_soft_l1`); the anchors do not, so they hold a joint however far
+    the data pull it
     (the fields' gradients and the articulation's motion).
 
     References
@@ -491,7 +496,7 @@ def _fit_pose(joints, parents, lengths, field, radii, *, rigid_pairs, weights, c
             jac.append(scale["silhouette"] * np.einsum("sc,scn->sn", grad[i, c],
                                                        moved(seen[i])))
         if len(q):
-            r, _, j = _coverage(q, x, per_joint, parents, links, radii)
+            r, j = _coverage(q, x, per_joint, parents, links, radii)
             res.append(scale["coverage"] * r)
             jac.append(scale["coverage"] * j)
         # The robust loss is the data terms' only: the anchors below stay quadratic, so a
