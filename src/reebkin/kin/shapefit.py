@@ -89,10 +89,13 @@ TRACK_EVALUATIONS = 12
 #: Mean Edist of the development datasets with runs of 8 frames 1.596 % (a run's first frame
 #: at 12 evaluations), with runs of 20 1.578 % (as shipped).
 TRACK_FRAMES = 20
-#: Weight of the parameters themselves (per metre and radian): a twist of an end link about
-#: its bone moves no joint, and this fixes such directions, which the solver would otherwise
-#: take as far as its rounding leads (a rotation of 55 rad). Not tuned: a turn of 1 rad costs
-#: 5e-9, against a frame's fitted cost of 5e-5 to 2e-3 on the walk.
+#: Weight of the parameters themselves (per metre and radian): a weak pull to the start. Not
+#: tuned: a turn of 1 rad costs 5e-9, against a frame's fitted cost of 5e-5 to 2e-3 on the walk.
+#: Measured with it against without (one run each): the development mean Edist 1.575 against
+#: 1.576 %, the walk's tracked fit 176 against 200 ms a frame, and the glued forearm of the
+#: coverage test 21 against 30 mm from its place. Why the forearm moved is the first trial
+#: step, not a rank defect: the solver's trust radius starts at 1 in Jacobian-scaled units
+#: (up to 78 rad of this arm's rotations), a far jump whose acceptance the rounding decides.
 PARAMETER_DAMPING = 1e-4
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
@@ -383,9 +386,8 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
       sample's depth (:class:`~reebkin.kin.silhouettefield.SilhouetteField`);
     * coverage: per hull point ``max(min_j (|q - bone_j| - radius_j), 0)``;
     * prior: ``x - joints``;
-    * damping: :data:`PARAMETER_DAMPING` times the parameters, so that the
-      directions that move no joint (an end link's twist about its bone) stay
-      put and every step of the solver is well posed;
+    * damping: :data:`PARAMETER_DAMPING` times the parameters (a weak pull
+      to the start);
 
     the samples of one bone weighing together as one residual of the bone.
     The data terms vanish where the data agree with the bones, so the
