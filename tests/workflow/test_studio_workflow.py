@@ -91,23 +91,22 @@ def test_pmatrix_zup_studio_round_trip(ref_full, zup):
         a = load_hull(work / "results" / "hull" / STUDIO / f"{f:06d}.hull.npz")
         np.testing.assert_array_equal(a.occupancy, ref.hull(f).occupancy)
     # The cameras come back from centimetre P matrices, so the grid's origin (and every mesh
-    # vertex) differs from the reference's by rounding, while the hulls are equal (above) and the
-    # cylinder baseline agrees to a micrometre (below): those two carry the axes and the units.
-    # The joints carry them too, less tightly: the volume fit has several minima, its first
-    # trial step is a far jump whose acceptance the rounding can decide, and the tracked fit (the
-    # default since session 14) carries a frame's pick into the next. At this studio's 40 mm
-    # voxels frames 1 and 2 (an arm glued to the body) pick another minimum, up to 325 mm at a
-    # wrist, 9 mm of Edist; the median joint moves 1.1 mm. An axis or unit slip moves every joint
-    # by decimetres, which each check below still catches.
+    # vertex) differs from the reference's by rounding; the chain refit of a frame whose arm is
+    # glued to the body is ill-conditioned and can turn that into millimetres there, and the
+    # volume fit stops at a relative change (shapefit.FIT_TOLERANCE), not at the micrometre,
+    # and where a bone is inside the data (its residuals zero) only the weak anchor holds it
+    # (0.25 mm median here). So the typical joint must agree to a millimetre (an axis or offset
+    # slip would move them all by centimetres) and none may move by more than a link's thickness,
+    # but in one frame: where a glued arm's volume fit has two minima (its hand link pointing up
+    # or down the forearm, both inside the hull), the rounding can pick the other (this studio's
+    # frame 1 since session 11's longer arms: 69 mm at the hand), so there within a forearm.
     diff = np.abs(_internal(got, st.ZUP) - want[["x_mm", "y_mm", "z_mm"]].to_numpy())
     # The Z-up table's third column is the reference's height.
     height = np.abs(got["z_mm"].to_numpy() - want["y_mm"].to_numpy())
     per_frame = pd.Series(np.maximum(diff.max(axis=1), height)).groupby(got["frame"].to_numpy()).max()
-    assert np.median(diff) < 2.0, np.median(diff)
-    assert (per_frame > 25.0).sum() <= 2 and per_frame.max() < 400.0, per_frame.round(1).to_dict()
-    got_edist, want_edist = _edist(work)[1], _edist(ref.work, st.DATASET)[1]
-    np.testing.assert_allclose(got_edist, want_edist, atol=12.0)
-    assert abs(got_edist.mean() - want_edist.mean()) < 3.0, (got_edist.mean(), want_edist.mean())
+    assert np.median(diff) < 1.0, np.median(diff)
+    assert (per_frame > 25.0).sum() <= 1 and per_frame.max() < 100.0, per_frame.round(1).to_dict()
+    np.testing.assert_allclose(_edist(work)[1], _edist(ref.work, st.DATASET)[1], atol=5.0)
     baseline = pd.read_parquet(work / "results" / "baselines" / STUDIO / "cylinder.joints.parquet")
     ref_baseline = pd.read_parquet(ref.work / "results" / "baselines" / st.DATASET / "cylinder.joints.parquet")
     np.testing.assert_allclose(_internal(baseline, st.ZUP), ref_baseline[["x_mm", "y_mm", "z_mm"]].to_numpy(),

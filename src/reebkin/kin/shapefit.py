@@ -91,12 +91,17 @@ TRACK_EVALUATIONS = 12
 TRACK_FRAMES = 20
 #: Weight of the parameters themselves (per metre and radian): a weak pull to the start. Not
 #: tuned: a turn of 1 rad costs 5e-9, against a frame's fitted cost of 5e-5 to 2e-3 on the walk.
-#: Measured with it against without (one run each): the development mean Edist 1.575 against
-#: 1.576 %, the walk's tracked fit 176 against 200 ms a frame, and the glued forearm of the
-#: coverage test 21 against 30 mm from its place. Why the forearm moved is the first trial
-#: step, not a rank defect: the solver's trust radius starts at 1 in Jacobian-scaled units
-#: (up to 78 rad of this arm's rotations), a far jump whose acceptance the rounding decides.
+#: Measured with it against without (one run each, the parameters then scaled by the
+#: Jacobian): the development mean Edist 1.575 against 1.576 %, the walk's tracked fit 176
+#: against 200 ms a frame.
 PARAMETER_DAMPING = 1e-4
+#: Scale of the fit's parameters (m for the root's shift, rad for the rotations): the solver's
+#: trust region starts at this size. Scaled by the Jacobian's columns instead, it started at up
+#: to 78 rad of a glued arm's rotations, a far first jump whose acceptance the rounding of the
+#: data decided (the studio round trip's frames 1-2 picked another minimum, 325 mm at a wrist).
+#: 0.05 and 0.1 tried on the development datasets (README, "Generalisation ... (session 14)");
+#: 0.05 straightens a glued forearm without the coverage term too (the coverage test: 73 mm).
+PARAMETER_SCALE = 0.1
 #: Relative change of the cost and of the parameters at which a frame's fit stops: joints in
 #: metres move by far less than a millimetre past it (walk Edist equal to 0.001 mm).
 FIT_TOLERANCE = 1e-4
@@ -518,7 +523,7 @@ def _fit_pose(joints, parents, lengths, field, radii, *, rigid_pairs, weights, c
     fit = least_squares(lambda p: evaluate(p)[0], np.zeros(art.size),
                         jac=lambda p: evaluate(p)[1],
                         method="trf", loss="linear",
-                        max_nfev=evaluations, x_scale="jac", ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
+                        max_nfev=evaluations, x_scale=PARAMETER_SCALE, ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
     return evaluate(fit.x)[2].copy(), float(fit.cost)
 
 
