@@ -82,7 +82,7 @@ MAX_EVALUATIONS = 30
 #: first frame, which has one start, gets twice as many. Mean Edist of the development
 #: datasets (session 13's fit, before :func:`_compress` and :data:`PARAMETER_DAMPING`): two
 #: starts of 12 1.578 %, of 8 1.623, one start of 30 1.626 (of 12: 1.654); with both, two
-#: starts of 12 1.575 %.
+#: starts of 12 1.575 %, and with :data:`PARAMETER_SCALE` as well 1.569 % (as shipped).
 TRACK_EVALUATIONS = 12
 #: Frames of a run fitted in order, each but the first also started from the previous one's
 #: fit. Runs are fitted in parallel and the first frame of each has its own start only.
