@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from reebkin.errors import ReebkinError
+from reebkin.kin.leastsquares import compress_residuals
 from reebkin.kin.shapefit import (TRACK_EVALUATIONS, TRACK_FRAMES, ShapeFitWeights, VolumeField,
-                                  _Articulation, _compress, _fit_pose, fit_frame, fit_volumes,
+                                  _Articulation, _fit_pose, fit_frame, fit_volumes,
                                   link_radii)
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -232,7 +233,8 @@ def test_fit_volumes_reads_silhouettes_of_a_frame_shape():
 
 @pytest.mark.parametrize("r", [0.0, 1e-9, -0.004, 0.03, -0.2, 1.5])
 def test_soft_l1_residual_squares_to_the_loss_and_its_jacobian_matches(r):
-    from reebkin.kin.shapefit import _soft_l1, _soft_l1_jacobian
+    from reebkin.kin.leastsquares import soft_l1 as _soft_l1
+    from reebkin.kin.leastsquares import soft_l1_jacobian as _soft_l1_jacobian
     f = 0.03
     out = _soft_l1(np.array([r]), f)[0]
     assert out * out == pytest.approx(2 * f * f * (np.sqrt(1 + (r / f) ** 2) - 1), abs=1e-15)
@@ -351,7 +353,7 @@ def test_compressed_residuals_keep_the_least_squares_model(rows):
     rng = np.random.default_rng(rows)
     jac, res = rng.normal(size=(rows, 6)), rng.normal(size=rows)
     kept = (jac.copy(), res.copy())
-    rc, jc = _compress(res, jac)
+    rc, jc = compress_residuals(res, jac)
     assert rc.shape == (7,) and jc.shape == (7, 6)
     np.testing.assert_allclose(jc.T @ jc, jac.T @ jac, atol=1e-12)
     np.testing.assert_allclose(jc.T @ rc, jac.T @ res, atol=1e-12)
@@ -378,8 +380,9 @@ def test_a_solve_on_compressed_residuals_takes_the_full_solve_steps():
 
     x0 = np.array([1.0, 1.0, 1.0, 0.1])
     full = least_squares(res, x0, jac=jac, method="trf", x_scale="jac")
-    small = least_squares(lambda p: _compress(res(p), jac(p))[0], x0,
-                          jac=lambda p: _compress(res(p), jac(p))[1], method="trf", x_scale="jac")
+    small = least_squares(lambda p: compress_residuals(res(p), jac(p))[0], x0,
+                          jac=lambda p: compress_residuals(res(p), jac(p))[1],
+                          method="trf", x_scale="jac")
     assert small.nfev == full.nfev and small.njev == full.njev
     np.testing.assert_allclose(small.x, full.x, rtol=1e-8)
     assert small.cost == pytest.approx(full.cost, abs=1e-14)

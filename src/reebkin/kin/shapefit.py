@@ -43,6 +43,7 @@ from scipy.spatial.transform import Rotation
 
 from .articulation import impose_lengths
 from .articulation import motion as _motion, start_offsets as _start_offsets, tree as _tree
+from .leastsquares import compress_residuals, soft_l1, soft_l1_jacobian
 from .parallel import map_frames
 from .shapeweights import FIT_STARTS, ShapeFitWeights
 from .silhouettefield import SilhouetteField
@@ -80,7 +81,7 @@ LOSS_SCALE_M = 0.03
 MAX_EVALUATIONS = 30
 #: Function evaluations of each of a tracked frame's two starts (``starts='track'``); a run's
 #: first frame, which has one start, gets twice as many. Mean Edist of the development
-#: datasets (session 13's fit, before :func:`_compress` and :data:`PARAMETER_DAMPING`): two
+#: datasets (session 13's fit, before :func:`compress_residuals` and :data:`PARAMETER_DAMPING`): two
 #: starts of 12 1.578 %, of 8 1.623, one start of 30 1.626 (of 12: 1.654); with both, two
 #: starts of 12 1.575 %, and with :data:`PARAMETER_SCALE` as well 1.569 % (as shipped).
 TRACK_EVALUATIONS = 12
@@ -242,66 +243,6 @@ def _coverage(q, x, per_joint, parents, links, radii):
     return rc[hit], np.einsum("qc,qcn->qn", u, dq)
 
 
-def _compress(res, jac):
-    """Residuals (P+1,) and a Jacobian (P+1, P) with the least-squares model of `res`, `jac`.
-
-    Parameters
-    ----------
-    res : (k,) float64
-        Residuals (the ones that are zero with a zero row of `jac` may be left out).
-    jac : (k, P) float64
-
-    Returns
-    -------
-    res : (P + 1,) float64
-    jac : (P + 1, P) float64
-        ``jac.T @ jac``, ``jac.T @ res`` and ``res @ res`` equal the input's.
-
-    Notes
-    -----
-    With ``jac = Q R`` (the reduced QR decomposition) the residuals become
-    ``Q^T res``, padded with zeros to P, and the norm of the part of `res`
-    that ``Q`` does not span; the Jacobian becomes ``R``, padded with zero rows.
-    The trust-region steps, the cost, the gradient and the column scales of a
-    least-squares solver depend on these alone, so the steps are those of the
-    full problem while the solver's SVD is of a (P+1) x P matrix.
-
-    Examples
-    --------
-    >>> r, j = np.array([1.0, 2.0, 2.0]), np.array([[1.0], [0.0], [0.0]])
-    >>> rc, jc = _compress(r, j)
-    >>> j0 = jc[:, 0]
-    >>> rc.shape, jc.shape, [round(float(v), 9) for v in (rc @ rc, rc @ j0, j0 @ j0)]
-    ((2,), (2, 1), [9.0, 1.0, 1.0])
-    """
-    n = jac.shape[1]
-    q, r = np.linalg.qr(jac)
-    proj = q.T @ res
-    out = np.zeros(n + 1)
-    out[:len(proj)] = proj
-    out[n] = np.linalg.norm(res - q @ proj)
-    jc = np.zeros((n + 1, n))
-    jc[:len(r)] = r
-    return out, jc
-
-
-def _soft_l1(r, scale):
-    """Residuals whose squares are the soft-L1 loss ``2 f^2 (sqrt(1 + (r/f)^2) - 1)``."""
-    u = r / scale
-    return scale * np.sign(u) * np.sqrt(2.0 * (np.sqrt(1.0 + u * u) - 1.0))
-
-
-def _soft_l1_jacobian(r, jac, scale):
-    """The Jacobian of :func:`_soft_l1`'s residuals from the raw residuals' `jac`."""
-    u = r / scale
-    s = np.sqrt(1.0 + u * u)
-    root = np.sqrt(2.0 * (s - 1.0))
-    # d r~/d r = |u| / (s sqrt(2 (s - 1))), which tends to 1 at u = 0.
-    small = np.abs(u) < 1e-6
-    gain = np.where(small, 1.0, np.abs(u) / (s * np.where(small, 1.0, root)))
-    return gain[:, None] * jac
-
-
 class _Articulation:
     """Joints of a tree as a function of a root shift and one rotation vector per group.
 
@@ -400,13 +341,13 @@ def fit_frame(joints, parents, lengths, field, radii, *, rigid_pairs=(),
     the frame where the chains put it, and a limb outside the body moves
     the least way into it. They are minimised by
     :func:`scipy.optimize.least_squares` (trust-region reflective) with the
-    analytic Jacobian, on the residuals compressed by :func:`_compress`: the
+    analytic Jacobian, on the residuals compressed by :func:`compress_residuals`: the
     terms' nonzero rows (a few hundred of the few thousand) reduced to P+1 by a
     QR decomposition, so that the solver's SVD at each step is of a small
     matrix while its steps are those of the full problem. The data terms go
     through a soft-L1 loss of scale :data:`LOSS_SCALE_M` (a ghost of the hull
     or a mask with a hole weighs by its size, not its square;
-    :func:`_soft_l1`); the anchors do not, so they hold a joint however far
+    :func:`soft_l1`); the anchors do not, so they hold a joint however far
     the data pull it
     (the fields' gradients and the articulation's motion).
 
@@ -509,13 +450,13 @@ def _fit_pose(joints, parents, lengths, field, radii, *, rigid_pairs, weights, c
         # The robust loss is the data terms' only: the anchors below stay quadratic, so a
         # joint the data pull far still costs its full displacement.
         data = np.concatenate(res) if res else np.zeros(0)
-        jac = [_soft_l1_jacobian(data, np.vstack(jac) if jac else np.zeros((0, art.size)),
+        jac = [soft_l1_jacobian(data, np.vstack(jac) if jac else np.zeros((0, art.size)),
                                  LOSS_SCALE_M), scale["prior"] * per_joint.reshape(-1, art.size),
                PARAMETER_DAMPING * np.eye(art.size)]
-        res = [_soft_l1(data, LOSS_SCALE_M), scale["prior"] * (x - start).ravel(),
+        res = [soft_l1(data, LOSS_SCALE_M), scale["prior"] * (x - start).ravel(),
                PARAMETER_DAMPING * params]
         cache.clear()
-        cache[key] = _compress(np.concatenate(res), np.vstack(jac)) + (x,)
+        cache[key] = compress_residuals(np.concatenate(res), np.vstack(jac)) + (x,)
         return cache[key]
 
     from scipy.optimize import least_squares
@@ -523,7 +464,8 @@ def _fit_pose(joints, parents, lengths, field, radii, *, rigid_pairs, weights, c
     fit = least_squares(lambda p: evaluate(p)[0], np.zeros(art.size),
                         jac=lambda p: evaluate(p)[1],
                         method="trf", loss="linear",
-                        max_nfev=evaluations, x_scale=PARAMETER_SCALE, ftol=FIT_TOLERANCE, xtol=FIT_TOLERANCE)
+                        max_nfev=evaluations, x_scale=PARAMETER_SCALE, ftol=FIT_TOLERANCE,
+                        xtol=FIT_TOLERANCE)
     return evaluate(fit.x)[2].copy(), float(fit.cost)
 
 
